@@ -178,6 +178,106 @@ def cmd_import_wamit(args):
     _emit(args, {"path": args.out, "n_omega": int(ds.sizes["omega"])}, f"database written to {args.out}")
 
 
+def _waves_from_args(args, model, ds):
+    from .spectra import jonswap
+    from .waves import WaveField
+
+    env = model.vessel.environment
+    beta = math.radians(args.heading_deg)
+    if args.regular_amplitude_m is not None:
+        if args.regular_period_s is None:
+            raise ValueError("--regular-amplitude-m needs --regular-period-s")
+        return WaveField.regular(args.regular_amplitude_m, args.regular_period_s, beta, g=env.gravity,
+                                 water_depth=env.water_depth), "regular"
+    if args.hs_m <= 0:
+        return None, "calm"
+    lo, hi = float(ds.omega.min()), float(ds.omega.max())
+    method = args.components_method or ("jittered" if args.nonlinear else "fft")
+    wf = WaveField.from_spectrum(lambda w: jonswap(w, args.hs_m, args.tp_s, args.gamma), beta, seed=args.seed,
+                                 omega_min=lo, omega_max=hi, method=method, n_components=args.components,
+                                 duration_s=args.duration_s, g=env.gravity, water_depth=env.water_depth,
+                                 info={"hs_m": args.hs_m, "tp_s": args.tp_s, "gamma": args.gamma})
+    return wf, "irregular"
+
+
+def cmd_simulate(args):
+    from .timedomain import SimulationOptions, TimeDomainTwin
+
+    model, ds = _model_and_db(args.vessel)
+    twin = TimeDomainTwin(model, ds)
+    waves, kind = _waves_from_args(args, model, ds)
+    opts = SimulationOptions(duration_s=args.duration_s, dt_s=args.dt_s, nonlinear=args.nonlinear,
+                             radiation=args.radiation, wells=args.wells, ramp_s=args.ramp_s,
+                             viscous_model=args.viscous_model)
+    trial = {"kind": kind, "hs_m": args.hs_m if kind == "irregular" else 0.0, "tp_s": args.tp_s,
+             "gamma": args.gamma, "heading_deg": args.heading_deg, "heading_convention": "going_towards",
+             "seed": args.seed, "nonlinear": args.nonlinear, "source": "vtwin simulate"}
+    if kind == "regular":
+        trial.update(amplitude_m=args.regular_amplitude_m, period_s=args.regular_period_s)
+    writer = None
+    if args.out:
+        from vessel_sim.twin_recording import recording_sink  # the ROS adapter: writes rosbag2 MCAP
+
+        writer, sink = recording_sink(args.out, model, waves, trial, overwrite=args.overwrite,
+                                      ramp_s=args.ramp_s)
+    else:
+        sink = None
+    try:
+        res = twin.simulate(waves, opts, sink=sink)
+    finally:
+        if writer is not None:
+            writer.close()
+    stats = res.statistics(skip_s=args.skip_s)
+    out = {"vessel": model.vessel.name, "trial": trial, "real_time_factor": res.info["real_time_factor"],
+           "steps": res.info["steps"], "wall_s": res.info["wall_s"], "dt_s": args.dt_s,
+           "duration_s": res.info["duration_s"], "skip_s": args.skip_s,
+           "motions": {k: _pick_ts(v) for k, v in stats["motions"].items()},
+           "points": {p: {c: _pick_ts(s) for c, s in ch.items()} for p, ch in stats["points"].items()},
+           "info": {k: v for k, v in res.info.items() if k not in ("viscous_linear_N_s_m",)},
+           "out": args.out}
+    lines = [f"{model.vessel.name}: {kind} {args.duration_s:g} s at dt {args.dt_s:g} s, "
+             f"{res.info['steps']} steps in {res.info['wall_s']:.2f} s (real-time factor "
+             f"{res.info['real_time_factor']:.0f})"]
+    for k, s in out["motions"].items():
+        lines.append(f"  {k:10s} significant {s['significant']:.3f}  1/10 {s['one_10']:.3f}  max {s['max_observed']:.3f}")
+    lines += [f"  note: {n}" for n in res.info["notes"]]
+    if args.out:
+        lines.append(f"  recording written to {args.out}")
+    _emit(args, out, "\n".join(lines))
+
+
+def _pick_ts(st: dict) -> dict:
+    return {k: st[k] for k in ("significant", "one_3", "one_10", "one_100", "max_observed", "sigma", "tz",
+                               "most_probable_max", "n_amplitudes")}
+
+
+def cmd_decay(args):
+    from .timedomain import TimeDomainTwin, decay_test
+
+    model, ds = _model_and_db(args.vessel)
+    twin = TimeDomainTwin(model, ds)
+    if (args.initial_deg is None) == (args.initial_m is None):
+        raise ValueError("give exactly one of --initial-deg (roll, pitch) or --initial-m (heave)")
+    if args.dof == "heave" and args.initial_m is None:
+        raise ValueError("heave decay needs --initial-m")
+    if args.dof != "heave" and args.initial_deg is None:
+        raise ValueError(f"{args.dof} decay needs --initial-deg")
+    x0 = args.initial_m if args.dof == "heave" else math.radians(args.initial_deg)
+    res, ana = decay_test(twin, args.dof, x0, nonlinear=args.nonlinear, wells=args.wells, dt_s=args.dt_s,
+                          duration_s=args.duration_s, radiation=args.radiation)
+    d = ana.as_dict()
+    scale = 1.0 if args.dof == "heave" else 180 / math.pi
+    out = {"vessel": model.vessel.name, "dof": args.dof, "initial": args.initial_m if args.dof == "heave"
+           else args.initial_deg, "unit": "m" if args.dof == "heave" else "deg", "nonlinear": args.nonlinear,
+           "wells": args.wells, "period_s": d["period_s"], "damping_ratio": d["damping_ratio"],
+           "log_decrement_mu": d["log_decrement_mu"],
+           "peaks": [{"t_s": p["t_s"], "value": p["value"] * scale} for p in d["peaks"]],
+           "analysis": d, "real_time_factor": res.info["real_time_factor"], "notes": res.info["notes"]}
+    _emit(args, out, f"{model.vessel.name} {args.dof} decay: period {d['period_s']:.3f} s, "
+                     f"mu {d['log_decrement_mu']:.4f}, zeta {d['damping_ratio']:.4f} "
+                     f"({len(d['peaks'])} extremes)")
+
+
 # ----------------------------------------------------------------------------- parser
 def _sea_args(p, *, hs=1.8, tp=8.2, gamma=1.0):
     p.add_argument("--hs-m", type=float, default=hs, help=f"significant wave height, m (default {hs})")
@@ -253,6 +353,45 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rotation-center-m", type=float, nargs=3, default=[0.0, 0.0, 0.0])
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_import_wamit)
+
+    p = sub.add_parser("simulate", help="time-domain run (Cummins; optional nonlinear hydrostatics/Froude-Krylov)")
+    p.add_argument("vessel")
+    p.add_argument("--hs-m", type=float, default=2.0, help="JONSWAP Hs, m (0: calm water; default 2)")
+    p.add_argument("--tp-s", type=float, default=8.5, help="peak period, s (default 8.5)")
+    p.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement (default 3.3)")
+    p.add_argument("--heading-deg", type=float, default=90.0, help="wave heading, deg (going towards; default 90)")
+    p.add_argument("--regular-amplitude-m", type=float, help="regular waves of this amplitude instead of JONSWAP")
+    p.add_argument("--regular-period-s", type=float)
+    p.add_argument("--duration-s", type=float, default=1200.0)
+    p.add_argument("--dt-s", type=float, default=0.1)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--components", type=int, default=200, help="wave components (jittered method)")
+    p.add_argument("--components-method", choices=("fft", "jittered"),
+                   help="fft: uniform grid over the run length (linear default); jittered: --components bins "
+                        "(nonlinear default)")
+    p.add_argument("--nonlinear", action="store_true", help="nonlinear hydrostatics + Froude-Krylov")
+    p.add_argument("--radiation", choices=("state_space", "convolution"), default="state_space")
+    p.add_argument("--wells", choices=("static", "dynamic"), default="static")
+    p.add_argument("--viscous-model", choices=("constant", "eq7"), default="constant")
+    p.add_argument("--ramp-s", type=float, default=20.0, help="wave ramp-in, s (default 20)")
+    p.add_argument("--skip-s", type=float, default=60.0, help="start-up left out of the statistics, s")
+    p.add_argument("--out", help="write the run as a recording/1 rosbag2 (MCAP) directory")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out directory")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("decay", help="free-decay test in calm water (period, damping)")
+    p.add_argument("vessel")
+    p.add_argument("--dof", choices=("roll", "heave", "pitch"), required=True)
+    p.add_argument("--initial-deg", type=float, help="initial roll/pitch, deg")
+    p.add_argument("--initial-m", type=float, help="initial heave, m")
+    p.add_argument("--nonlinear", action="store_true")
+    p.add_argument("--wells", choices=("static", "dynamic"), default="static")
+    p.add_argument("--radiation", choices=("state_space", "convolution"), default="state_space")
+    p.add_argument("--dt-s", type=float, default=0.1)
+    p.add_argument("--duration-s", type=float, help="default: 12 natural periods")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_decay)
     return ap
 
 

@@ -20,3 +20,19 @@ class VesselFileError(VtwinError):
 
 class HydroDatabaseError(VtwinError):
     """A hydrodynamic database is missing, stale or malformed."""
+
+
+class RadiationFitError(VtwinError):
+    """A state-space fit of the radiation memory is unstable, non-passive or too inaccurate."""
+
+
+class TimeDomainError(VtwinError):
+    """A time-domain run cannot be set up as asked (time step, free DOFs, options)."""
+
+
+class WaveRecordError(VtwinError):
+    """A measured wave record cannot drive the twin (gaps, NaNs, too short, bad sampling)."""
+
+
+class RecordingError(VtwinError):
+    """A recording is malformed or does not follow the recording/1 topic schema."""

@@ -98,6 +98,11 @@ class Well:
     center: np.ndarray  # (2,) m: x, y in the body frame
     size: np.ndarray  # (2,) m: lx, ly
     open_bottom: bool
+    # restricted opening to the sea (legs retracted: the spudcan plugs the well bottom), m^2;
+    # None = fully open.  Used by the time-domain well-fluid model (wells="dynamic").
+    opening_area_m2: float | None = None
+    discharge_coefficient: float = 0.6  # of the restricted opening (sharp-edged orifice)
+    column_added_length_m: float | None = None  # piston-mode added length; None: 0.41 sqrt(area)
 
 
 @dataclass(frozen=True)
@@ -385,7 +390,8 @@ def _wells(r, d):
     for i, w in enumerate(items):
         p = f"wells[{i}]"
         w = r.mapping(w, p)
-        _unknown_keys(r, w, {"name", "center_m", "size_m", "open_bottom"}, p)
+        _unknown_keys(r, w, {"name", "center_m", "size_m", "open_bottom", "opening_area_m2",
+                             "discharge_coefficient", "column_added_length_m"}, p)
         c = r.vector(r.key(w, "center_m", p), f"{p}.center_m", 2, unit="m")
         s = r.vector(r.key(w, "size_m", p), f"{p}.size_m", 2, unit="m", lo=0)
         if np.any(s <= 0):
@@ -393,7 +399,19 @@ def _wells(r, d):
         ob = r.key(w, "open_bottom", p)
         if not isinstance(ob, bool):
             r.fail(f"{p}.open_bottom", f"expected true or false, got {ob!r}")
-        wells.append(Well(str(w.get("name", f"well{i}")), c, s, ob))
+        extra = {}
+        if "opening_area_m2" in w:
+            if not ob:
+                r.fail(f"{p}.opening_area_m2", "only applies to a well with open_bottom: true")
+            extra["opening_area_m2"] = r.number(w["opening_area_m2"], f"{p}.opening_area_m2", unit="m^2",
+                                                lo=0, lo_open=True, hi=float(s[0] * s[1]))
+        if "discharge_coefficient" in w:
+            extra["discharge_coefficient"] = r.number(w["discharge_coefficient"], f"{p}.discharge_coefficient",
+                                                      unit="(-)", lo=0, lo_open=True, hi=1)
+        if "column_added_length_m" in w:
+            extra["column_added_length_m"] = r.number(w["column_added_length_m"], f"{p}.column_added_length_m",
+                                                      unit="m", lo=0)
+        wells.append(Well(str(w.get("name", f"well{i}")), c, s, ob, **extra))
     return tuple(wells)
 
 

@@ -1,0 +1,806 @@
+"""Time-domain twin: the Cummins equation with optional nonlinear hydrostatics and Froude-Krylov.
+
+Equation of motion about the CoG in the hydro frame (``docs/conventions.md``), free DOFs only:
+
+    (M + A_inf) xdd + mu(t) + (C + K_moor) x + B_v xd + B_2 xd|xd| = F_exc(t) + R(x, t) + F_wells
+
+* ``mu`` -- radiation memory, ``mu_i = sum_j int_0^t K_ij(t - tau) xd_j(tau) dtau``: by the state-space
+  model of :mod:`vtwin.radiation` (default) or by direct convolution (the reference).
+* ``F_exc`` -- linear wave excitation (Froude-Krylov + diffraction) of the hydrodynamic database at
+  the components of a :class:`~vtwin.waves.WaveField`: ``Re sum_i A_i X(omega_i, beta) e^{-i omega_i t}``.
+* ``R`` -- with ``nonlinear=True``: hydrostatic and incident-wave pressure integrated over the
+  instantaneous wetted surface (:mod:`vtwin.nonlinear`) *replacing* ``C x`` and the linear
+  Froude-Krylov part: ``R = F_p(x, t) - F_p(0, calm) + C x - F_FK(t)``; diffraction and radiation
+  stay linear.  ``F_p`` is referenced to its own calm-water rest value, so the small volume
+  difference between the nonlinear mesh and the hydrostatics mesh does not shift the equilibrium.
+  ``R`` is evaluated once per step, at its start, and held through the four RK4 stages, while the
+  linear part ``-C x + F_FK`` is evaluated at every stage: the stiff, fast-changing part keeps
+  fourth order, only the (small) nonlinear remainder is first order in dt.  Time-step convergence
+  is tested (dt 0.1 s vs 0.05 s).
+* ``B_v``, ``B_2`` -- viscous damping of the vessel file: fractions of critical (``000_...`` Eq. 5,
+  ``b_cr = 2 sqrt((M + A(w_n)) C)``) and quadratic coefficients; ``000_...`` Eq. 7's
+  frequency-dependent damping is replaced in the time domain by the constant that dissipates the
+  same mean power in the given sea state (see :func:`equivalent_eq7_damping`).
+* ``F_wells`` -- the water column of each leg-spudcan well as an internal DOF (``wells="dynamic"``):
+  column surface elevation zeta (earth frame), column mass ``m_c = rho A_w (T + dL)``,
+
+      m_c zeta_dd = -rho g A_w (zeta - eta_e(t)) + F_r,
+      F_r = -1/2 rho A_w K_o u |u|,   u = zeta_d - w_d,
+
+  with ``w`` the vertical motion of the hull at the well, ``eta_e`` the incident-wave pressure head at
+  the well's opening depth, and ``K_o = (A_w / (C_d A_o) - 1)^2`` the orifice loss coefficient of the
+  restricted opening (legs retracted).  The restriction belongs to the hull, so the hull feels
+  ``-F_r`` at the well.  Fully open (no restriction): the column follows the sea and the hull feels
+  nothing -- the open-well hydrostatics already used.  Closed: the column moves with the hull and adds
+  its mass and its waterplane stiffness ``rho g A_w`` (y_w^2 in roll), which *shortens* the roll
+  period; the dissipation is largest in between.
+
+Integration: classical RK4 at a fixed step; the linear path runs entirely in a numba kernel.
+The time step is checked against the fastest mode of the linearised system and the highest
+wave frequency before anything runs.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from . import DOF_NAMES, hydrodb
+from .errors import TimeDomainError
+from .model import VesselModel, point_jacobian
+from .waves import WaveField, harmonic_series
+
+LOG = logging.getLogger(__name__)
+
+try:  # numba is a hard dependency of the fast path; the pure-python fallback is for checking only
+    from numba import njit
+except ImportError:  # pragma: no cover
+    def njit(*a, **k):
+        return (lambda f: f) if not a or not callable(a[0]) else a[0]
+
+
+# ----------------------------------------------------------------------------- options
+@dataclass(frozen=True)
+class SimulationOptions:
+    """How a run is made.
+
+    Attributes
+    ----------
+    duration_s, dt_s : run length and fixed time step, s
+    nonlinear : nonlinear hydrostatics + Froude-Krylov on the instantaneous wetted surface
+    radiation : "state_space" (fast) or "convolution" (direct, the reference)
+    wells : "static" (open wells as in hydrostatics) or "dynamic" (water columns as DOFs,
+        for wells with an ``opening_area_m2``)
+    viscous : apply the vessel file's viscous damping (False: potential-flow damping only)
+    viscous_model : "constant" or "eq7" (``000_...`` Eq. 7, as its power-equivalent constant)
+    initial_displacement, initial_velocity : (6,) at t = 0 (m, rad; m/s, rad/s)
+    ramp_s : cosine ramp of the wave forcing over the first ramp_s seconds (0: none)
+    output_every : keep every n-th step
+    chunk_steps : steps per streamed chunk
+    """
+
+    duration_s: float = 600.0
+    dt_s: float = 0.1
+    nonlinear: bool = False
+    radiation: str = "state_space"
+    wells: str = "static"
+    viscous: bool = True
+    viscous_model: str = "constant"
+    initial_displacement: tuple = (0.0,) * 6
+    initial_velocity: tuple = (0.0,) * 6
+    ramp_s: float = 0.0
+    output_every: int = 1
+    chunk_steps: int = 8192
+    radiation_max_order: int = 10
+    radiation_tol: float = 0.02
+
+    def validate(self):
+        if not (self.duration_s > 0 and math.isfinite(self.duration_s)):
+            raise TimeDomainError(f"duration_s must be > 0, got {self.duration_s}")
+        if not (self.dt_s > 0 and math.isfinite(self.dt_s)):
+            raise TimeDomainError(f"dt_s must be > 0, got {self.dt_s}")
+        if self.radiation not in ("state_space", "convolution"):
+            raise TimeDomainError(f"radiation must be 'state_space' or 'convolution', got {self.radiation!r}")
+        if self.wells not in ("static", "dynamic"):
+            raise TimeDomainError(f"wells must be 'static' or 'dynamic', got {self.wells!r}")
+        if self.viscous_model not in ("constant", "eq7"):
+            raise TimeDomainError(f"viscous_model must be 'constant' or 'eq7', got {self.viscous_model!r}")
+        if self.output_every < 1 or self.chunk_steps < 1:
+            raise TimeDomainError("output_every and chunk_steps must be >= 1")
+        for name in ("initial_displacement", "initial_velocity"):
+            v = np.asarray(getattr(self, name), float)
+            if v.shape != (6,) or not np.all(np.isfinite(v)):
+                raise TimeDomainError(f"{name} must be 6 finite numbers (surge..yaw, m and rad)")
+
+
+# ----------------------------------------------------------------------------- set-up
+@dataclass
+class _Wells:
+    names: list
+    J: np.ndarray  # (nw, 6) vertical displacement at the well per unit DOF
+    loss: np.ndarray  # (nw,) 1/2 rho A_w K_o
+    mass: np.ndarray  # (nw,) column mass, kg
+    stiff: np.ndarray  # (nw,) rho g A_w
+    head: np.ndarray  # (n_c, nw) complex coefficient of eta_e per component
+    info: list
+
+
+def _mass_and_added(model: VesselModel, ds: xr.Dataset) -> np.ndarray:
+    a_inf = np.asarray(ds.added_mass_inf.values, float).T  # [influenced i, radiating j]
+    return model.mass_matrix + a_inf
+
+
+def _viscous(model: VesselModel, ds: xr.Dataset, opts: SimulationOptions, waves: WaveField | None):
+    from .response import critical_damping
+
+    v = model.vessel
+    Bl = np.zeros(6)
+    B2 = np.zeros(6)
+    notes = []
+    if not opts.viscous:
+        return Bl, B2, notes
+    for name, frac in v.damping.linear_fraction_critical.items():
+        i = DOF_NAMES.index(name)
+        if model.free[i] and frac > 0:
+            Bl[i] = frac * critical_damping(model, ds, i)
+    for name, b2 in v.damping.quadratic.items():
+        i = DOF_NAMES.index(name)
+        if model.free[i]:
+            B2[i] = b2
+    if opts.viscous_model == "eq7" and waves is not None and waves.n > 0:
+        Bl, note = equivalent_eq7_damping(model, ds, waves, Bl)
+        notes.append(note)
+    return Bl, B2, notes
+
+
+def equivalent_eq7_damping(model: VesselModel, ds: xr.Dataset, waves: WaveField, base: np.ndarray):
+    """Constant damping with the mean dissipated power of ``000_...`` Eq. 7's B_v(w) in this sea.
+
+    Eq. 7 scales the viscous damping with the RAO shape, ``B_v(w) = B_v(w_n) RAO(w) / RAO(w_n)``;
+    the time domain cannot carry a frequency-dependent damping without a filter, so each DOF gets
+    ``B_eq = sum_i B_v(w_i) |w_i xi_i|^2 / sum_i |w_i xi_i|^2`` over the wave components (the same
+    mean power ``B <xd^2>``).
+    """
+    from .response import compute_rao, natural_frequency
+
+    om = np.clip(waves.omega, float(ds.omega.min()), float(ds.omega.max()))
+    rao = compute_rao(model, ds, headings=[waves.heading], omega=np.unique(om))
+    out = base.copy()
+    parts = []
+    for i in np.flatnonzero(base > 0):
+        wn = natural_frequency(model, ds, int(i))
+        amp = np.abs(rao.xi[0, :, i])
+        ratio = np.interp(om, rao.omega, amp) / np.interp(wn, rao.omega, amp)
+        vel2 = np.abs(om * np.interp(om, rao.omega, amp) * waves.amplitude) ** 2
+        out[i] = base[i] * float(np.sum(ratio * vel2) / max(np.sum(vel2), 1e-300))
+        parts.append(f"{DOF_NAMES[i]} x{out[i] / base[i]:.3f}")
+    return out, "Eq. 7 damping as its power-equivalent constant: " + ", ".join(parts)
+
+
+def _wells(model: VesselModel, waves: WaveField | None, opts: SimulationOptions) -> _Wells:
+    v = model.vessel
+    rho, g = v.environment.water_density, v.environment.gravity
+    names, J, loss, mass, stiff, heads, info = [], [], [], [], [], [], []
+    if opts.wells == "dynamic":
+        R, t = model.body_to_hydro
+        h = v.environment.water_depth
+        for w in v.wells:
+            if not w.open_bottom or w.opening_area_m2 is None:
+                continue
+            Aw = float(w.size[0] * w.size[1])
+            bottom = R @ np.array([w.center[0], w.center[1], 0.0]) + t  # hydro frame, keel at the well
+            draft = -float(bottom[2])
+            if draft <= 0:
+                continue
+            dL = w.column_added_length_m if w.column_added_length_m is not None else 0.41 * math.sqrt(Aw)
+            Ao = float(w.opening_area_m2)
+            Ko = (Aw / (w.discharge_coefficient * Ao) - 1.0) ** 2 if Ao < Aw else 0.0
+            r = bottom - model.cog_hydro
+            J.append(point_jacobian(r)[2])
+            names.append(w.name)
+            loss.append(0.5 * rho * Aw * Ko)
+            mass.append(rho * Aw * (draft + dL))
+            stiff.append(rho * g * Aw)
+            if waves is not None and waves.n:
+                k = waves.k
+                depth_f = (np.exp(-k * draft) if not math.isfinite(h)
+                           else np.cosh(k * (h - draft)) / np.cosh(k * h))
+                heads.append(waves.at_point(bottom[0], bottom[1]) * depth_f)
+            info.append({"name": w.name, "area_m2": Aw, "opening_area_m2": Ao, "loss_coefficient": Ko,
+                         "column_length_m": draft + dL,
+                         "piston_period_s": 2 * math.pi * math.sqrt((draft + dL) / g)})
+        if not names:
+            raise TimeDomainError(
+                "wells='dynamic' but no well has an opening_area_m2 (the restricted opening with the legs "
+                "retracted): add wells[i].opening_area_m2 to the vessel file, or run with wells='static'")
+    nw = len(names)
+    nc = waves.n if waves is not None else 0
+    head = np.stack(heads, axis=1) if heads else np.zeros((nc, nw), complex)
+    return _Wells(names, np.array(J, float).reshape(nw, 6), np.array(loss, float), np.array(mass, float),
+                  np.array(stiff, float), head, info)
+
+
+def _excitation_coefficients(ds: xr.Dataset, waves: WaveField, var: str = "excitation_force") -> np.ndarray:
+    """(n_c, 6) complex A_i X(omega_i, beta)."""
+    from .response import excitation_at
+
+    if waves.n == 0:
+        return np.zeros((0, 6), complex)
+    if var not in ds:
+        raise TimeDomainError(f"the hydrodynamic database has no {var}: nonlinear Froude-Krylov needs the "
+                              "Froude-Krylov/diffraction split (rebuild it with vtwin hydro)")
+    sub = ds[[var]].rename({var: "excitation_force"})
+    sub = sub.assign(added_mass=ds.added_mass, radiation_damping=ds.radiation_damping,
+                     added_mass_inf=ds.added_mass_inf)
+    sub.attrs = dict(ds.attrs)
+    di = hydrodb.interpolate(sub, waves.omega)
+    X = excitation_at(di, waves.heading)
+    return waves.amplitude[:, None] * X
+
+
+def _linear_system(Mi, K, Bl, Ar, Br, Cr, free):
+    """State matrix of the linearised system (x, v, xr) over free DOFs, for the time-step check."""
+    f = np.flatnonzero(free)
+    nf, nr = f.size, Ar.shape[0]
+    A = np.zeros((2 * nf + nr, 2 * nf + nr))
+    A[:nf, nf:2 * nf] = np.eye(nf)
+    Mf = Mi[np.ix_(f, f)]
+    A[nf:2 * nf, :nf] = -Mf @ K[np.ix_(f, f)]
+    A[nf:2 * nf, nf:2 * nf] = -Mf @ np.diag(Bl[f])
+    if nr:
+        A[nf:2 * nf, 2 * nf:] = -Mf @ Cr[f]
+        A[2 * nf:, nf:2 * nf] = Br[:, f]
+        A[2 * nf:, 2 * nf:] = Ar
+    return A
+
+
+# ----------------------------------------------------------------------------- numba kernels
+@njit(cache=True)
+def _deriv(y, t_idx, frac, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+           conv, Kt, vhist, hist_n, dt, dy):
+    """dy/dt at stage time (t_idx + frac) * dt / 2 ... see _rk4_chunk. Returns nothing; fills dy."""
+    nr = Ar.shape[0]
+    nw = wJ.shape[0]
+    x = y[0:6]
+    v = y[6:12]
+    force = np.empty(6)
+    for i in range(6):
+        force[i] = F[t_idx, i] + Rnl[i] - Bl[i] * v[i] - B2[i] * v[i] * abs(v[i])
+        s = 0.0
+        for j in range(6):
+            s += K[i, j] * x[j]
+        force[i] -= s
+    # radiation memory
+    if conv:
+        # trapezoid over the stored history at full steps, then the partial interval to the stage time
+        n = hist_n - 1  # index of v_n (step start) in the history
+        nl = Kt.shape[0]
+        c2 = frac  # stage offset in half steps: 0, 1 or 2
+        for i in range(6):
+            s = 0.0
+            for m in range(n, -1, -1):
+                lag = 2 * (n - m) + c2
+                if lag >= nl:
+                    break
+                w = 0.5 if (m == 0 or m == n) else 1.0
+                if n == 0:
+                    w = 0.0  # no history interval yet
+                for j in range(6):
+                    s += w * dt * Kt[lag, i, j] * vhist[m, j]
+            if c2 > 0:
+                h = 0.5 * c2 * dt * 0.5
+                for j in range(6):
+                    s += h * (Kt[c2, i, j] * vhist[n, j] + Kt[0, i, j] * v[j])
+            force[i] -= s
+    else:
+        xr = y[12:12 + nr]
+        for i in range(6):
+            s = 0.0
+            for k in range(nr):
+                s += Cr[i, k] * xr[k]
+            force[i] -= s
+        for k in range(nr):
+            s = 0.0
+            for kk in range(nr):
+                s += Ar[k, kk] * xr[kk]
+            for j in range(6):
+                s += Br[k, j] * v[j]
+            dy[12 + k] = s
+    # well water columns
+    o = 12 + nr
+    for w in range(nw):
+        zeta = y[o + w]
+        zd = y[o + nw + w]
+        wd = 0.0
+        for j in range(6):
+            wd += wJ[w, j] * v[j]
+        u = zd - wd
+        fr = -wloss[w] * u * abs(u)
+        eta_e = F[t_idx, nf6 + w]
+        dy[o + w] = zd
+        dy[o + nw + w] = (-wstiff[w] * (zeta - eta_e) + fr) / wmass[w]
+        for j in range(6):
+            force[j] -= wJ[w, j] * fr
+    for i in range(6):
+        dy[i] = v[i]
+        s = 0.0
+        for j in range(6):
+            s += Minv[i, j] * force[j]
+        dy[6 + i] = s
+
+
+@njit(cache=True)
+def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+               conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0):
+    """Advance ``y`` by n_steps RK4 steps; F[k] is the forcing at half-step k (k0 = 2 * first step).
+
+    Outputs y and the acceleration at the start of every step with (step0 + n) % out_every == 0.
+    Returns (number of outputs written, new hist_n).
+    """
+    n = y.size
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    tmp = np.empty(n)
+    n_out = n_out0
+    for s in range(n_steps):
+        ti = k0 + 2 * s
+        _deriv(y, ti, 0, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+               conv, Kt, vhist, hist_n, dt, k1)
+        if (step0 + s) % out_every == 0:
+            for i in range(n):
+                out_y[n_out, i] = y[i]
+            for i in range(6):
+                out_a[n_out, i] = k1[6 + i]
+            n_out += 1
+        for i in range(n):
+            tmp[i] = y[i] + 0.5 * dt * k1[i]
+        _deriv(tmp, ti + 1, 1, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+               conv, Kt, vhist, hist_n, dt, k2)
+        for i in range(n):
+            tmp[i] = y[i] + 0.5 * dt * k2[i]
+        _deriv(tmp, ti + 1, 1, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+               conv, Kt, vhist, hist_n, dt, k3)
+        for i in range(n):
+            tmp[i] = y[i] + dt * k3[i]
+        _deriv(tmp, ti + 2, 2, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+               conv, Kt, vhist, hist_n, dt, k4)
+        for i in range(n):
+            y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if conv:
+            if hist_n == vhist.shape[0]:  # shift the ring (kept simple: the reference path)
+                for m in range(hist_n - 1):
+                    for j in range(6):
+                        vhist[m, j] = vhist[m + 1, j]
+                hist_n -= 1
+            for j in range(6):
+                vhist[hist_n, j] = y[6 + j]
+            hist_n += 1
+    return n_out, hist_n
+
+
+# ----------------------------------------------------------------------------- result
+@dataclass
+class SimulationResult:
+    """Time series of a run (CoG 6 DOF in the hydro frame; rotations as Euler angles, rad).
+
+    ``t`` (n,), ``x``, ``v``, ``a`` (n, 6); ``wells`` (n, nw) column elevations (m, earth frame) and
+    ``well_names``; ``info`` JSON-able run facts (steps, wall time, real-time factor, options, notes).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    wells: np.ndarray
+    well_names: list
+    model: VesselModel = field(repr=False)
+    waves: WaveField | None = field(repr=False, default=None)
+    info: dict = field(default_factory=dict)
+
+    def point(self, name_or_r) -> dict:
+        """Kinematics of a named point (or a body-frame position): see :func:`point_kinematics`."""
+        r = self.model.vessel.points[name_or_r] if isinstance(name_or_r, str) else name_or_r
+        return point_kinematics(self.model, r, self.x, self.v, self.a)
+
+    def wave_elevation(self, x: float = 0.0, y: float = 0.0) -> np.ndarray:
+        if self.waves is None or self.waves.n == 0:
+            return np.zeros_like(self.t)
+        return self.waves.elevation(self.t, x, y)
+
+    def statistics(self, *, skip_s: float = 0.0) -> dict:
+        """Counted statistics of the 6 DOF and of the points' accelerations (like ``vtwin response``)."""
+        from dataclasses import asdict
+
+        from .statistics import time_series_statistics
+
+        m = self.t >= self.t[0] + skip_s
+        t = self.t[m]
+        out = {"motions": {}, "points": {}}
+        for i, (name, scale) in enumerate((("surge_m", 1.0), ("sway_m", 1.0), ("heave_m", 1.0),
+                                           ("roll_deg", 180 / math.pi), ("pitch_deg", 180 / math.pi),
+                                           ("yaw_deg", 180 / math.pi))):
+            if self.model.free[i] and np.ptp(self.x[m, i]) > 0:
+                out["motions"][name] = asdict(time_series_statistics(t, self.x[m, i] * scale))
+        for p in self.model.vessel.points:
+            k = self.point(p)
+            ch = {"vertical_acc_m_s2": k["acc_earth"][m, 2], "lateral_acc_m_s2": k["acc_ship"][m, 1],
+                  "longitudinal_acc_m_s2": k["acc_ship"][m, 0], "vertical_disp_m": k["disp_earth"][m, 2]}
+            out["points"][p] = {c: asdict(time_series_statistics(t, s)) for c, s in ch.items() if np.ptp(s) > 0}
+        return out
+
+
+def rotation_matrices(angles: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) R = Rz(yaw) Ry(pitch) Rx(roll) for angles (n, 3) = roll, pitch, yaw (rad)."""
+    a = np.atleast_2d(angles)
+    cf, sf = np.cos(a[:, 0]), np.sin(a[:, 0])
+    ct, st = np.cos(a[:, 1]), np.sin(a[:, 1])
+    cp, sp = np.cos(a[:, 2]), np.sin(a[:, 2])
+    R = np.empty((a.shape[0], 3, 3))
+    R[:, 0, 0] = cp * ct
+    R[:, 0, 1] = cp * st * sf - sp * cf
+    R[:, 0, 2] = cp * st * cf + sp * sf
+    R[:, 1, 0] = sp * ct
+    R[:, 1, 1] = sp * st * sf + cp * cf
+    R[:, 1, 2] = sp * st * cf - cp * sf
+    R[:, 2, 0] = -st
+    R[:, 2, 1] = ct * sf
+    R[:, 2, 2] = ct * cf
+    return R
+
+
+def _euler_rate_matrix(a):
+    """E with omega_earth = E @ (roll_d, pitch_d, yaw_d) for ZYX angles, and its time derivative factors."""
+    ct, st = np.cos(a[:, 1]), np.sin(a[:, 1])
+    cp, sp = np.cos(a[:, 2]), np.sin(a[:, 2])
+    n = a.shape[0]
+    E = np.zeros((n, 3, 3))
+    E[:, 0, 0] = ct * cp
+    E[:, 0, 1] = -sp
+    E[:, 1, 0] = ct * sp
+    E[:, 1, 1] = cp
+    E[:, 2, 0] = -st
+    E[:, 2, 2] = 1.0
+    return E
+
+
+def point_kinematics(model: VesselModel, r_body, x, v, a) -> dict:
+    """Exact rigid-body kinematics of a body point from the CoG motion.
+
+    Returns (n, 3) arrays: ``disp_earth`` (from the point's rest position), ``vel_earth``,
+    ``acc_earth`` (hydro/earth axes); ``acc_ship`` (earth acceleration in body axes plus the
+    gravity component along the tilted axes: an accelerometer's reading minus static gravity,
+    ``docs/conventions.md``); ``specific_force`` (what a strapdown IMU at the point reads, REP 145:
+    ``R^T (a + g e_z)``, gravity included, body axes); ``body_rates`` (rad/s, body axes).
+    Rotational DOFs are Euler angles (roll, pitch, yaw) and their rates.
+    """
+    g = model.vessel.environment.gravity
+    r = model.point_offset(r_body)  # rest offset from the CoG, hydro axes
+    ang, dang, ddang = x[:, 3:6], v[:, 3:6], a[:, 3:6]
+    R = rotation_matrices(ang)
+    E = _euler_rate_matrix(ang)
+    # dE/dt from the analytic derivative of E's entries
+    ct, st = np.cos(ang[:, 1]), np.sin(ang[:, 1])
+    cp, sp = np.cos(ang[:, 2]), np.sin(ang[:, 2])
+    td, pd = dang[:, 1], dang[:, 2]
+    dE = np.zeros_like(E)
+    dE[:, 0, 0] = -st * td * cp - ct * sp * pd
+    dE[:, 0, 1] = -cp * pd
+    dE[:, 1, 0] = -st * td * sp + ct * cp * pd
+    dE[:, 1, 1] = -sp * pd
+    dE[:, 2, 0] = -ct * td
+    w = np.einsum("nij,nj->ni", E, dang)
+    alpha = np.einsum("nij,nj->ni", E, ddang) + np.einsum("nij,nj->ni", dE, dang)
+    rr = np.einsum("nij,j->ni", R, r)
+    disp = x[:, :3] + rr - r
+    vel = v[:, :3] + np.cross(w, rr)
+    acc = a[:, :3] + np.cross(alpha, rr) + np.cross(w, np.cross(w, rr))
+    gvec = np.array([0.0, 0.0, g])
+    f = np.einsum("nji,nj->ni", R, acc + gvec)
+    return {"disp_earth": disp, "vel_earth": vel, "acc_earth": acc, "acc_ship": f - gvec,
+            "specific_force": f, "body_rates": np.einsum("nji,nj->ni", R, w)}
+
+
+# ----------------------------------------------------------------------------- the twin
+class TimeDomainTwin:
+    """A vessel set up for time-domain runs (radiation fit, matrices, wells, nonlinear model).
+
+    Parameters
+    ----------
+    model, ds : vessel model and hydrodynamic database (:func:`vtwin.model.load_database`)
+    """
+
+    def __init__(self, model: VesselModel, ds: xr.Dataset, *, radiation_max_order: int = 10,
+                 radiation_tol: float = 0.02):
+        if not np.any(model.free):
+            raise TimeDomainError("the vessel has no free DOF (loading.free_dofs is empty): nothing to simulate")
+        self.model = model
+        self.ds = ds
+        self.M = _mass_and_added(model, ds)
+        f = np.flatnonzero(model.free)
+        Mi = np.zeros((6, 6))
+        Mi[np.ix_(f, f)] = np.linalg.inv(self.M[np.ix_(f, f)])
+        self.Minv = Mi
+        self.K = model.stiffness + model.mooring
+        self._radiation = None
+        self._rad_args = dict(max_order=radiation_max_order, tol=radiation_tol)
+        self._kernel_cache = {}
+
+    @property
+    def radiation(self):
+        """The state-space radiation model (fitted on first use)."""
+        if self._radiation is None:
+            from .radiation import fit_radiation
+
+            t0 = time.perf_counter()
+            self._radiation = fit_radiation(self.ds, free=self.model.free, **self._rad_args)
+            LOG.info("radiation fit: %d states in %.1f s", self._radiation.Ar.shape[0], time.perf_counter() - t0)
+        return self._radiation
+
+    def _kernel_table(self, dt: float, t_max: float | None = None) -> np.ndarray:
+        """K(m dt/2) for the convolution reference, (n_lag, 6, 6) [force i, motion j]."""
+        key = (dt, t_max)
+        if key not in self._kernel_cache:
+            from .radiation import retardation_kernel
+
+            t_max = t_max or 120.0
+            tt = np.arange(0.0, t_max + 1e-9, dt / 2)
+            B = np.swapaxes(np.asarray(self.ds.radiation_damping.values, float), 1, 2)
+            Kt = np.asarray(retardation_kernel(self.ds.omega.values, B, tt), float)
+            free = self.model.free
+            Kt[:, ~free, :] = 0.0
+            Kt[:, :, ~free] = 0.0
+            self._kernel_cache[key] = Kt
+        return self._kernel_cache[key]
+
+    # -------------------------------------------------------------- run
+    def simulate(self, waves: WaveField | None = None, options: SimulationOptions | None = None, *,
+                 sink=None, keep: bool = True, nonlinear_model=None) -> SimulationResult:
+        """Run the twin.
+
+        Parameters
+        ----------
+        waves : incident waves (None or an empty field: calm water)
+        options : :class:`SimulationOptions`
+        sink : callable(chunk: dict) receiving each streamed chunk (``t``, ``y``, ``a`` arrays)
+        keep : keep the time series in the result (False: memory stays flat; use ``sink``)
+        nonlinear_model : a prepared :class:`vtwin.nonlinear.NonlinearHydro` (else built here)
+        """
+        opts = options or SimulationOptions()
+        opts.validate()
+        model, ds = self.model, self.ds
+        notes = []
+        lo, hi = float(ds.omega.min()), float(ds.omega.max())
+        if waves is not None and waves.n:
+            if waves.g != model.vessel.environment.gravity or (
+                    math.isfinite(waves.water_depth) != math.isfinite(model.vessel.environment.water_depth)):
+                notes.append("wave field g / water depth differ from the vessel's environment")
+            waves, kept = waves.band_limited(lo, hi)
+            if kept < 0.99:
+                notes.append(f"{100 * (1 - kept):.1f} % of the wave variance lies outside the database's "
+                             f"{lo:.2f}-{hi:.2f} rad/s and is not applied")
+        else:
+            waves = None
+        dt = opts.dt_s
+        n_steps = int(round(opts.duration_s / dt))
+        # ---- model pieces
+        Bl, B2, vnotes = _viscous(model, ds, opts, waves)
+        notes += vnotes
+        conv = opts.radiation == "convolution"
+        if conv:
+            Ar = np.zeros((0, 0))
+            Br = np.zeros((0, 6))
+            Cr = np.zeros((6, 0))
+            Kt = self._kernel_table(dt)
+        else:
+            rad = self.radiation
+            Ar, Br, Cr = rad.Ar, rad.Br, rad.Cr
+            Kt = np.zeros((1, 6, 6))
+        wl = _wells(model, waves, opts)
+        nw = len(wl.names)
+        self._check_time_step(dt, Bl, Ar, Br, Cr, waves, wl)
+        # ---- forcing at half steps
+        n_half = 2 * n_steps + 1
+        nf6 = 6 if not opts.nonlinear else 12
+        cols = []
+        if waves is not None:
+            cols.append(_excitation_coefficients(ds, waves))
+            if opts.nonlinear:
+                cols.append(_excitation_coefficients(ds, waves, "Froude_Krylov_force"))
+            if nw:
+                cols.append(wl.head)
+            coef = np.concatenate(cols, axis=1)
+        else:
+            coef = np.zeros((0, nf6 + nw), complex)
+        # ---- nonlinear model
+        nl = None
+        if opts.nonlinear:
+            from .nonlinear import NonlinearHydro
+
+            if nonlinear_model is not None:
+                nl = nonlinear_model
+            else:
+                om = waves.omega if waves is not None else np.zeros(0)
+                amp = waves.amplitude if waves is not None else np.zeros(0, complex)
+                head = waves.heading if waves is not None else 0.0
+                nl = NonlinearHydro(model, omega=om, amplitude=amp, heading=head)
+            nc = waves.n if waves is not None else 0
+            F0 = np.asarray(nl.force(np.zeros(6), np.zeros(nc, complex)), float)
+        # ---- state
+        nr = Ar.shape[0]
+        ny = 12 + nr + 2 * nw
+        y = np.zeros(ny)
+        y[:6] = np.where(model.free, opts.initial_displacement, 0.0)
+        y[6:12] = np.where(model.free, opts.initial_velocity, 0.0)
+        # well columns start at rest level with the sea (their static equilibrium, also after a held heel)
+        vhist = np.zeros((Kt.shape[0] // 2 + 2, 6)) if conv else np.zeros((1, 6))
+        hist_n = 0
+        if conv:
+            vhist[0] = y[6:12]
+            hist_n = 1
+        Rnl = np.zeros(6)
+        # ---- outputs
+        n_out_total = n_steps // opts.output_every + 1
+        keep_t, keep_y, keep_a = [], [], []
+        wall0 = time.perf_counter()
+        cs = opts.chunk_steps if not opts.nonlinear else 1
+        step = 0
+        t0 = waves.t0 if waves is not None else 0.0
+        F = np.zeros((0, nf6 + nw))
+        Fstart = 0
+        chunk_out_y, chunk_out_a, chunk_t = [], [], []
+
+        def forcing(k_from, k_to):
+            """Forcing rows for half steps [k_from, k_to)."""
+            if waves is None:
+                return np.zeros((k_to - k_from, nf6 + nw))
+            tt = t0 + 0.5 * dt * np.arange(k_from, k_to)
+            Fk = harmonic_series(coef, waves.omega, tt - waves.t0, uniform=waves.uniform, d_omega=waves.d_omega)
+            if opts.ramp_s > 0:
+                ramp = np.clip((tt - t0) / opts.ramp_s, 0.0, 1.0)
+                Fk *= (0.5 - 0.5 * np.cos(np.pi * ramp))[:, None]
+            return Fk
+
+        block = max(opts.chunk_steps, 1)
+        out_y = np.empty((block // opts.output_every + 2, ny))
+        out_a = np.empty((block // opts.output_every + 2, 6))
+        n_done_out = 0
+        while step < n_steps or step == n_steps:
+            last = step == n_steps
+            nblk = 0 if last else min(block, n_steps - step)
+            Fb = forcing(2 * step, 2 * (step + nblk) + 1)
+            n_out = 0
+            if opts.nonlinear and nblk:
+                for s in range(nblk):
+                    ti = 2 * s
+                    x6 = y[:6]
+                    z = waves.phasors(t0 + (step + s) * dt) if waves is not None else np.zeros(0, complex)
+                    if opts.ramp_s > 0 and waves is not None:
+                        tt = (step + s) * dt
+                        z = z * (0.5 - 0.5 * math.cos(math.pi * min(tt / opts.ramp_s, 1.0)))
+                    Fp = np.asarray(nl.force(x6, z), float)
+                    Rnl[:] = Fp - F0 + model.stiffness @ x6 - Fb[ti, 6:12]
+                    n_out, hist_n = _rk4_chunk(y, ti, 1, dt, Fb, nf6, self.Minv, self.K, Bl, B2, Ar, Br, Cr,
+                                               wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist, hist_n,
+                                               opts.output_every, step + s, out_y, out_a, n_out)
+            elif nblk:
+                n_out, hist_n = _rk4_chunk(y, 0, nblk, dt, Fb, nf6, self.Minv, self.K, Bl, B2, Ar, Br, Cr,
+                                           wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist, hist_n,
+                                           opts.output_every, step, out_y, out_a, 0)
+            if last:
+                if step % opts.output_every == 0:
+                    dy = np.zeros(ny)
+                    if opts.nonlinear:
+                        z = waves.phasors(t0 + step * dt) if waves is not None else np.zeros(0, complex)
+                        Rnl[:] = np.asarray(nl.force(y[:6], z), float) - F0 + model.stiffness @ y[:6] - Fb[0, 6:12]
+                    _deriv(y, 0, 0, Fb, nf6, self.Minv, self.K, Bl, B2, Ar, Br, Cr, wl.J, wl.loss, wl.mass,
+                           wl.stiff, Rnl, conv, Kt, vhist, hist_n, dt, dy)
+                    out_y[0] = y
+                    out_a[0] = dy[6:12]
+                    n_out = 1
+            if n_out:
+                steps_out = np.arange(step, step + max(nblk, 1))
+                steps_out = steps_out[steps_out % opts.output_every == 0][:n_out]
+                tt = t0 + dt * steps_out
+                chunk = {"t": tt, "y": out_y[:n_out].copy(), "a": out_a[:n_out].copy()}
+                if not np.all(np.isfinite(chunk["y"])):
+                    raise TimeDomainError(
+                        f"the run diverged near t = {tt[0]:.1f}-{tt[-1]:.1f} s (NaN/inf states): reduce dt_s "
+                        f"(now {dt} s) or check the damping, mooring and well-opening inputs")
+                if sink is not None:
+                    sink(chunk)
+                if keep:
+                    keep_t.append(chunk["t"])
+                    keep_y.append(chunk["y"])
+                    keep_a.append(chunk["a"])
+                n_done_out += n_out
+            if last:
+                break
+            step += nblk
+        wall = time.perf_counter() - wall0
+        if keep:
+            T = np.concatenate(keep_t)
+            Y = np.concatenate(keep_y)
+            A = np.concatenate(keep_a)
+        else:
+            T = np.zeros(0)
+            Y = np.zeros((0, ny))
+            A = np.zeros((0, 6))
+        info = {"steps": n_steps, "dt_s": dt, "duration_s": n_steps * dt, "wall_s": wall,
+                "real_time_factor": (n_steps * dt / wall) if wall > 0 else float("inf"),
+                "radiation": opts.radiation, "radiation_states": int(nr), "nonlinear": opts.nonlinear,
+                "wells": opts.wells, "dynamic_wells": wl.info, "wave_components": waves.n if waves else 0,
+                "viscous_linear_N_s_m": Bl.tolist(), "viscous_quadratic": B2.tolist(), "notes": notes,
+                "outputs": n_done_out}
+        if nl is not None:
+            info["nonlinear_fallbacks"] = int(getattr(nl, "fallback_count", 0))
+        return SimulationResult(t=T, x=Y[:, :6], v=Y[:, 6:12], a=A, wells=Y[:, 12 + nr:12 + nr + nw],
+                                well_names=wl.names, model=model, waves=waves, info=info)
+
+    def _check_time_step(self, dt, Bl, Ar, Br, Cr, waves, wl):
+        A = _linear_system(self.Minv, self.K, Bl, Ar, Br, Cr, self.model.free)
+        lam = np.linalg.eigvals(A) if A.size else np.zeros(0)
+        if lam.size and np.max(lam.real) > 1e-9 * max(1.0, np.max(np.abs(lam))):
+            raise TimeDomainError(
+                f"the linearised twin is unstable (eigenvalue {lam[np.argmax(lam.real)]:.4g} 1/s): check the "
+                "stiffness (negative GM?), mooring and the radiation fit")
+        fast = float(np.max(np.abs(lam))) if lam.size else 0.0
+        if wl.mass.size:
+            fast = max(fast, float(np.max(np.sqrt(wl.stiff / wl.mass))))
+        if fast * dt > 2.5:  # RK4 stability boundary ~2.8 on the imaginary and real axes, with margin
+            raise TimeDomainError(
+                f"dt_s = {dt} s is too large: the fastest mode of the twin has |lambda| = {fast:.3g} rad/s "
+                f"(RK4 needs |lambda| dt < 2.5); use dt_s <= {2.5 / fast:.3g} s")
+        if waves is not None and waves.n:
+            wmax = float(waves.omega.max())
+            if wmax * dt > math.pi / 5:
+                raise TimeDomainError(
+                    f"dt_s = {dt} s resolves the highest wave frequency {wmax:.2f} rad/s with fewer than 10 "
+                    f"steps per period; use dt_s <= {math.pi / 5 / wmax:.3g} s or band-limit the waves")
+
+
+# ----------------------------------------------------------------------------- convenience
+def make_twin(vessel, *, ds=None) -> TimeDomainTwin:
+    """Twin of a vessel name/file/Vessel with its database (shipped, cached or built)."""
+    from .model import build_model, load_database
+
+    model = vessel if isinstance(vessel, VesselModel) else build_model(vessel)
+    return TimeDomainTwin(model, ds if ds is not None else load_database(model))
+
+
+def decay_test(twin: TimeDomainTwin, dof: str, initial: float, *, nonlinear: bool = False,
+               wells: str = "static", dt_s: float = 0.1, duration_s: float | None = None,
+               radiation: str = "state_space", viscous: bool = True, n_periods: float = 12.0):
+    """Free decay in calm water from an initial displacement of one DOF (m or rad).
+
+    Returns (SimulationResult, :class:`vtwin.decay.DecayAnalysis`).  The run lasts ``n_periods``
+    undamped natural periods unless ``duration_s`` is given.
+    """
+    from .decay import analyse_decay
+    from .response import natural_frequency
+
+    if dof not in ("heave", "roll", "pitch"):
+        raise TimeDomainError(f"decay tests are for heave, roll or pitch, got {dof!r}")
+    i = DOF_NAMES.index(dof)
+    if not twin.model.free[i]:
+        raise TimeDomainError(f"{dof} is held in this vessel file (loading.free_dofs): it cannot decay")
+    if duration_s is None:
+        wn = natural_frequency(twin.model, twin.ds, i)
+        if not np.isfinite(wn):
+            raise TimeDomainError(f"{dof} has no restoring: no free decay")
+        duration_s = n_periods * 2 * math.pi / wn
+    x0 = np.zeros(6)
+    x0[i] = initial
+    opts = SimulationOptions(duration_s=duration_s, dt_s=dt_s, nonlinear=nonlinear, wells=wells,
+                             initial_displacement=tuple(x0), radiation=radiation, viscous=viscous)
+    res = twin.simulate(None, opts)
+    C = twin.K[i, i]
+    inertia = twin.M[i, i]
+    ana = analyse_decay(res.t, res.x[:, i], mean=0.0, inertia=inertia, stiffness=C)
+    return res, ana

@@ -1,0 +1,244 @@
+"""Time-domain twin (issue 3): linear Cummins against the frequency domain, radiation by state space
+against direct convolution, decays, time-step convergence, energy, wells, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from vtwin.errors import TimeDomainError, WaveRecordError
+from vtwin.model import build_model, load_database
+from vtwin.response import compute_rao, natural_frequency, roll_damping_fractions
+from vtwin.spectra import jonswap
+from vtwin.timedomain import SimulationOptions, TimeDomainTwin, decay_test, point_kinematics
+from vtwin.waves import WaveField
+
+
+@pytest.fixture(scope="module")
+def wtiv():
+    m = build_model("wtiv")
+    return TimeDomainTwin(m, load_database(m, build=False))
+
+
+def _harmonic(t, x, w):
+    """Complex amplitude H of x = Re(H e^{-i w t}) + slow terms, by least squares.
+
+    The soft mooring's surge/sway/yaw modes (periods about 100 s, lightly damped) leave a slow
+    transient; a cubic trend is fitted alongside so it does not leak into H.
+    """
+    tn = (t - t.mean()) / np.ptp(t)
+    A = np.c_[np.cos(w * t), np.sin(w * t), np.ones_like(t), tn, tn ** 2, tn ** 3]
+    c = np.linalg.lstsq(A, x, rcond=None)[0]
+    return c[0] + 1j * c[1]
+
+
+@pytest.mark.parametrize("omega", [0.3, None, 0.6, 0.8, 1.0])
+def test_regular_waves_match_frequency_domain_rao(wtiv, omega):
+    """Issue 3: amplitude within 2 % and phase within 3 deg for heave, roll, pitch at 5 frequencies
+    including roll resonance (None = the roll natural frequency)."""
+    m, ds = wtiv.model, wtiv.ds
+    w = natural_frequency(m, ds, 3) if omega is None else omega
+    beta = math.radians(135.0)
+    T = 2 * math.pi / w
+    wf = WaveField.regular(1.0, T, beta)
+    n_per = 12
+    res = wtiv.simulate(wf, SimulationOptions(duration_s=900 + n_per * T, dt_s=0.1, ramp_s=100.0))
+    sel = res.t >= res.t[-1] - n_per * T
+    rao = compute_rao(m, ds, headings=[beta], omega=[w])
+    for i in (2, 3, 4):
+        H = _harmonic(res.t[sel], res.x[sel, i], w)
+        ref = rao.xi[0, 0, i]
+        assert abs(abs(H) / abs(ref) - 1) < 0.02, (i, abs(H), abs(ref))
+        dphi = math.degrees(np.angle(H / ref))
+        assert abs(dphi) < 3.0, (i, dphi)
+
+
+def test_state_space_matches_direct_convolution(wtiv):
+    """Issue 3: the same response within 1 % (RMS of the difference over the RMS response)."""
+    wf = WaveField.from_spectrum(lambda w: jonswap(w, 3.0, 10.0, 3.3), math.radians(120), seed=4,
+                                 omega_min=0.1, omega_max=2.0, n_components=120)
+    opts = dict(duration_s=400.0, dt_s=0.1, ramp_s=30.0)
+    a = wtiv.simulate(wf, SimulationOptions(radiation="state_space", **opts))
+    b = wtiv.simulate(wf, SimulationOptions(radiation="convolution", **opts))
+    for i in (1, 2, 3, 4):
+        rel = np.sqrt(np.mean((a.x[:, i] - b.x[:, i]) ** 2)) / np.sqrt(np.mean(b.x[:, i] ** 2))
+        assert rel < 0.01, (i, rel)
+
+
+def test_roll_decay_period_and_damping_match_frequency_domain(wtiv):
+    """Decay period within 2 % of the frequency-domain natural period; the decay's damping ratio
+    within 2 % of the total (radiation + viscous) fraction of critical of the frequency domain
+    (a linear oscillator with known damping: viscous 4.5 % + radiation at w_n)."""
+    res, ana = decay_test(wtiv, "roll", math.radians(5.0), n_periods=10)
+    wn = natural_frequency(wtiv.model, wtiv.ds, 3)
+    assert abs(ana.natural_period_s / (2 * math.pi / wn) - 1) < 0.02
+    zeta = roll_damping_fractions(wtiv.model, wtiv.ds)["total_fraction_critical"]
+    assert abs(ana.damping_ratio / zeta - 1) < 0.02, (ana.damping_ratio, zeta)
+
+
+def test_decay_without_viscous_damping_keeps_only_radiation(wtiv):
+    res, ana = decay_test(wtiv, "roll", math.radians(5.0), n_periods=8, viscous=False)
+    z_rad = roll_damping_fractions(wtiv.model, wtiv.ds)["radiation_fraction_critical"]
+    # radiation damping at w_n only (the memory is not a constant damping): 10 % of a small number
+    assert abs(ana.damping_ratio - z_rad) < 0.1 * z_rad + 5e-4, (ana.damping_ratio, z_rad)
+
+
+def test_time_step_convergence_linear(wtiv):
+    wf = WaveField.from_spectrum(lambda w: jonswap(w, 3.0, 9.0, 3.3), math.radians(150), seed=2,
+                                 omega_min=0.1, omega_max=1.5, n_components=100)
+    a = wtiv.simulate(wf, SimulationOptions(duration_s=300.0, dt_s=0.1, ramp_s=20.0))
+    b = wtiv.simulate(wf, SimulationOptions(duration_s=300.0, dt_s=0.05, ramp_s=20.0, output_every=2))
+    assert np.allclose(a.t, b.t)
+    for i in (2, 3, 4):
+        rel = np.sqrt(np.mean((a.x[:, i] - b.x[:, i]) ** 2)) / np.sqrt(np.mean(b.x[:, i] ** 2))
+        assert rel < 1e-3, (i, rel)  # RK4: error ~ (w dt)^4, far below 0.1 % at w dt <= 0.15
+
+
+def test_energy_balance_in_calm_water(wtiv):
+    """No viscous damping: kinetic + potential energy + work done against the radiation memory
+    stays equal to the initial energy (the radiation force is the only dissipation)."""
+    x0 = (0.0, 0.0, 0.3, math.radians(4.0), math.radians(0.5), 0.0)
+    res = wtiv.simulate(None, SimulationOptions(duration_s=200.0, dt_s=0.05, viscous=False,
+                                                initial_displacement=x0))
+    M, K = wtiv.M, wtiv.K
+    e = 0.5 * np.einsum("ni,ij,nj->n", res.v, M, res.v) + 0.5 * np.einsum("ni,ij,nj->n", res.x, K, res.x)
+    # memory force from the equation of motion: mu = -(M a + K x)
+    mu = -(res.a @ M.T + res.x @ K.T)
+    p = np.einsum("ni,ni->n", mu, res.v)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(res.t))])
+    assert e[-1] < 0.8 * e[0]  # energy really is radiated (the check below is not trivial)
+    assert np.max(np.abs(e + work - e[0])) < 2e-3 * e[0]  # trapezoid on the 0.05 s output grid
+
+
+def test_linear_irregular_statistics_match_spectral(wtiv):
+    """Deterministic amplitudes on the FFT grid of the run: the realised variance of the response
+    is the sum over components, so sigma from a 3 h run matches the frequency-domain sigma within
+    3 % (start-up transient, RAO and forcing interpolation on different grids)."""
+    from vtwin.response import SeaState, sea_state_response
+
+    hs, tp, beta_deg = 3.0, 10.0, 120.0
+    dur = 3 * 3600.0
+    wf = WaveField.from_spectrum(lambda w: jonswap(w, hs, tp, 3.3), math.radians(beta_deg), seed=11,
+                                 omega_min=0.1, omega_max=2.0, method="fft", duration_s=dur)
+    res = wtiv.simulate(wf, SimulationOptions(duration_s=dur, dt_s=0.1, ramp_s=60.0))
+    sea = SeaState.jonswap(hs, tp, 3.3, beta_deg)
+    fd = sea_state_response(wtiv.model, wtiv.ds, sea)
+    sel = res.t > 300
+    for i, name, scale in ((2, "heave_m", 1.0), (3, "roll_deg", 180 / math.pi), (4, "pitch_deg", 180 / math.pi)):
+        sig = np.std(res.x[sel, i]) * scale
+        ref = fd.motions[name]["sigma"]
+        assert abs(sig / ref - 1) < 0.03, (name, sig, ref)
+    assert res.info["real_time_factor"] > 500  # a pathology check only; benchmarks/ measures speed
+
+
+def test_point_kinematics_rest_and_finite_differences(wtiv):
+    m = wtiv.model
+    n = 400
+    t = np.linspace(0, 40, n)
+    # an exact large-angle motion: the kinematics must match finite differences of the position
+    x = np.c_[0.5 * np.sin(0.3 * t), 0.3 * np.cos(0.2 * t), 0.4 * np.sin(0.5 * t),
+              0.3 * np.sin(0.45 * t), 0.1 * np.cos(0.35 * t), 0.2 * np.sin(0.25 * t)]
+    v = np.gradient(x, t, axis=0, edge_order=2)
+    a = np.gradient(v, t, axis=0, edge_order=2)
+    r = m.vessel.points["P5_helideck"]
+    k = point_kinematics(m, r, x, v, a)
+    dv = np.gradient(k["disp_earth"], t, axis=0, edge_order=2)
+    da = np.gradient(dv, t, axis=0, edge_order=2)
+    inner = slice(20, -20)
+    assert np.max(np.abs(dv[inner] - k["vel_earth"][inner])) < 2e-3 * np.max(np.abs(k["vel_earth"]))
+    assert np.max(np.abs(da[inner] - k["acc_earth"][inner])) < 2e-2 * np.max(np.abs(k["acc_earth"]))
+    rest = point_kinematics(m, r, np.zeros((1, 6)), np.zeros((1, 6)), np.zeros((1, 6)))
+    assert np.allclose(rest["specific_force"], [[0, 0, m.vessel.environment.gravity]])
+    # a static heel of 10 deg: the IMU reads gravity tilted in body axes: +g sin(phi) along body y
+    heel = np.zeros((1, 6))
+    heel[0, 3] = math.radians(10)
+    f = point_kinematics(m, r, heel, np.zeros((1, 6)), np.zeros((1, 6)))["specific_force"][0]
+    g = m.vessel.environment.gravity
+    assert np.allclose(f, [0, g * math.sin(math.radians(10)), g * math.cos(math.radians(10))], atol=1e-9)
+
+
+def test_measured_waves_drive_the_twin_sample_by_sample(wtiv):
+    """A record of the elevation at a probe ahead of the vessel, reconstructed to the origin,
+    reproduces the response to the original waves (middle of the record: the FFT reconstruction is
+    periodic, its ends wrap)."""
+    beta = math.radians(150)
+    wf = WaveField.from_spectrum(lambda w: jonswap(w, 2.5, 9.0, 3.3), beta, seed=5, omega_min=0.1,
+                                 omega_max=2.0, n_components=150)
+    t = np.arange(0, 1200.0, 0.1)
+    probe = (-60.0, 25.0)
+    eta = wf.elevation(t, *probe)
+    rec = WaveField.from_record(t, eta, heading=beta, probe_xy=probe, omega_min=0.1, omega_max=2.0)
+    opts = SimulationOptions(duration_s=1199.9, dt_s=0.1)
+    a = wtiv.simulate(wf, opts)
+    b = wtiv.simulate(rec, opts)
+    sel = (a.t > 300) & (a.t < 1000)
+    for i in (2, 3, 4):
+        rel = np.sqrt(np.mean((a.x[sel, i] - b.x[sel, i]) ** 2)) / np.std(a.x[sel, i])
+        assert rel < 0.03, (i, rel)  # band-limiting leakage of a non-periodic record: ~1-2 %
+
+
+def test_wave_record_errors():
+    t = np.arange(0, 100, 0.1)
+    eta = np.sin(t)
+    bad = eta.copy()
+    bad[50] = np.nan
+    with pytest.raises(WaveRecordError, match="NaN"):
+        WaveField.from_record(t, bad, heading=0.0)
+    gap = np.delete(t, np.s_[100:120])
+    with pytest.raises(WaveRecordError, match="not uniformly sampled"):
+        WaveField.from_record(gap, np.sin(gap), heading=0.0)
+
+
+def test_time_step_too_large_is_refused(wtiv):
+    wf = WaveField.regular(1.0, 8.0, 0.0)
+    with pytest.raises(TimeDomainError, match="dt_s"):
+        wtiv.simulate(wf, SimulationOptions(duration_s=50, dt_s=1.0))
+
+
+def test_no_free_dof_is_refused():
+    import dataclasses
+
+    m = build_model("wtiv")
+    held = dataclasses.replace(m, free=np.zeros(6, bool))
+    with pytest.raises(TimeDomainError, match="no free DOF"):
+        TimeDomainTwin(held, load_database(m, build=False))
+
+
+def test_dynamic_wells_open_equals_static_and_closed_shortens_roll_period():
+    """Fully open wells (opening = well area) leave the hull untouched; nearly closed ones add the
+    columns' waterplane stiffness rho g A y^2 and inertia m_c y^2: the roll period shortens by the
+    predicted amount (the paper's added-inertia explanation would lengthen it)."""
+    import dataclasses
+
+    m = build_model("wtiv")
+    ds = load_database(m, build=False)
+
+    def with_opening(frac):
+        wells = tuple(dataclasses.replace(w, opening_area_m2=frac * w.size[0] * w.size[1]) for w in m.vessel.wells)
+        return dataclasses.replace(m, vessel=m.vessel.with_changes(wells=wells))
+
+    phi0 = math.radians(3.0)
+    _, ref = decay_test(TimeDomainTwin(m, ds), "roll", phi0, n_periods=8)
+    _, open_ = decay_test(TimeDomainTwin(with_opening(1.0), ds), "roll", phi0, n_periods=8, wells="dynamic")
+    assert abs(open_.period_s / ref.period_s - 1) < 1e-3
+    closed_model = with_opening(1e-4)
+    _, closed = decay_test(TimeDomainTwin(closed_model, ds), "roll", phi0, n_periods=8, wells="dynamic", dt_s=0.05)
+    rho, g = m.vessel.environment.water_density, m.vessel.environment.gravity
+    R, t = m.body_to_hydro
+    dC = dI = 0.0
+    for w in m.vessel.wells:
+        A = w.size[0] * w.size[1]
+        y = (R @ np.array([w.center[0], w.center[1], 0.0]) + t)[1]
+        draft = -(R @ np.array([w.center[0], w.center[1], 0.0]) + t)[2]
+        dC += rho * g * A * y ** 2
+        dI += rho * A * (draft + 0.41 * math.sqrt(A)) * y ** 2
+    tw = TimeDomainTwin(m, ds)
+    predicted = math.sqrt((tw.M[3, 3] + dI) / (tw.K[3, 3] + dC)) / math.sqrt(tw.M[3, 3] / tw.K[3, 3])
+    assert closed.period_s < ref.period_s
+    # uncoupled estimate vs the coupled 6-DOF decay (heave/sway coupling, A(w)): 1.5 %
+    assert abs(closed.period_s / ref.period_s - predicted) < 0.015, (closed.period_s / ref.period_s, predicted)
+
+
+def test_dynamic_wells_need_an_opening(wtiv):
+    with pytest.raises(TimeDomainError, match="opening_area_m2"):
+        wtiv.simulate(None, SimulationOptions(duration_s=10, wells="dynamic"))
