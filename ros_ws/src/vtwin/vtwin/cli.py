@@ -162,10 +162,17 @@ def cmd_report(args):
 
 
 def cmd_validate(args):
-    from .validation import write_validation
+    if args.part == "time":
+        from .validation_td import write_timedomain_validation
 
-    res = write_validation(args.out)
-    _emit(args, res, f"validation report written to {args.out}")
+        out = args.out or "docs/validation_timedomain.md"
+        res = write_timedomain_validation(out, quick=args.quick)
+    else:
+        from .validation import write_validation
+
+        out = args.out or "docs/validation.md"
+        res = write_validation(out)
+    _emit(args, res, f"validation report written to {out}")
 
 
 def cmd_import_wamit(args):
@@ -339,7 +346,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("validate", help="validation report against the reference papers")
-    p.add_argument("--out", default="docs/validation.md")
+    p.add_argument("--part", choices=("frequency", "time"), default="frequency",
+                   help="frequency domain (docs/validation.md) or time domain (docs/validation_timedomain.md)")
+    p.add_argument("--quick", action="store_true", help="time part: 30 min records instead of 3 h")
+    p.add_argument("--out", help="markdown file to write (default per part)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_validate)
 

@@ -64,6 +64,8 @@ except ImportError:  # pragma: no cover
         return (lambda f: f) if not a or not callable(a[0]) else a[0]
 
 
+MAX_SUBSTEPS = 2000  # per step, for the stiff orifice flow of nearly closed wells
+
 # ----------------------------------------------------------------------------- options
 @dataclass(frozen=True)
 class SimulationOptions:
@@ -261,16 +263,17 @@ def _linear_system(Mi, K, Bl, Ar, Br, Cr, free):
 
 # ----------------------------------------------------------------------------- numba kernels
 @njit(cache=True)
-def _deriv(y, t_idx, frac, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
            conv, Kt, vhist, hist_n, dt, dy):
-    """dy/dt at stage time (t_idx + frac) * dt / 2 ... see _rk4_chunk. Returns nothing; fills dy."""
+    """Fill dy = dy/dt at a stage; ``f`` is the forcing row at the stage time (excitation, [FK],
+    well heads); ``frac`` the stage offset in half steps (0, 1, 2) for the convolution."""
     nr = Ar.shape[0]
     nw = wJ.shape[0]
     x = y[0:6]
     v = y[6:12]
     force = np.empty(6)
     for i in range(6):
-        force[i] = F[t_idx, i] + Rnl[i] - Bl[i] * v[i] - B2[i] * v[i] * abs(v[i])
+        force[i] = f[i] + Rnl[i] - Bl[i] * v[i] - B2[i] * v[i] * abs(v[i])
         s = 0.0
         for j in range(6):
             s += K[i, j] * x[j]
@@ -293,7 +296,7 @@ def _deriv(y, t_idx, frac, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass
                 for j in range(6):
                     s += w * dt * Kt[lag, i, j] * vhist[m, j]
             if c2 > 0:
-                h = 0.5 * c2 * dt * 0.5
+                h = 0.25 * c2 * dt  # (c dt / 2) with c dt = c2 dt / 2
                 for j in range(6):
                     s += h * (Kt[c2, i, j] * vhist[n, j] + Kt[0, i, j] * v[j])
             force[i] -= s
@@ -321,9 +324,8 @@ def _deriv(y, t_idx, frac, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass
             wd += wJ[w, j] * v[j]
         u = zd - wd
         fr = -wloss[w] * u * abs(u)
-        eta_e = F[t_idx, nf6 + w]
         dy[o + w] = zd
-        dy[o + nw + w] = (-wstiff[w] * (zeta - eta_e) + fr) / wmass[w]
+        dy[o + nw + w] = (-wstiff[w] * (zeta - f[nf6 + w]) + fr) / wmass[w]
         for j in range(6):
             force[j] -= wJ[w, j] * fr
     for i in range(6):
@@ -335,12 +337,59 @@ def _deriv(y, t_idx, frac, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass
 
 
 @njit(cache=True)
+def _row(F, pos, out):
+    """Forcing at fractional half-step position ``pos`` (linear between the tabulated rows)."""
+    i0 = int(pos)
+    if i0 >= F.shape[0] - 1:
+        i0 = F.shape[0] - 2 if F.shape[0] > 1 else 0
+    a = pos - i0
+    if F.shape[0] == 1:
+        a = 0.0
+    for c in range(F.shape[1]):
+        out[c] = F[i0, c] + a * (F[i0 + 1, c] - F[i0, c]) if a != 0.0 else F[i0, c]
+
+
+@njit(cache=True)
+def _substeps(y, dy, f, nf6, nr, wJ, wloss, wmass, wstiff, dt, max_sub):
+    """Sub-steps per step for the stiff orifice flow of a restricted well.
+
+    The loss term -L u|u| has the rate 2 L |u| / m_c.  A nearly closed opening locks the column
+    to the hull: then |u| settles near u_eq = sqrt(F_drive / L), F_drive = rho g A |zeta - eta_e| +
+    m_c |w_dd| (the head it holds back and the force that carries it with the hull).  The sub-step
+    keeps 2 L max(|u|, u_eq) / m_c times the sub-step at <= 1 (RK4's real-axis limit is 2.8).
+    """
+    nw = wJ.shape[0]
+    o = 12 + nr
+    rate = 0.0
+    for w in range(nw):
+        wd = 0.0
+        wdd = 0.0
+        for j in range(6):
+            wd += wJ[w, j] * y[6 + j]
+            wdd += wJ[w, j] * dy[6 + j]
+        u = abs(y[o + nw + w] - wd)
+        drive = wstiff[w] * abs(y[o + w] - f[nf6 + w]) + wmass[w] * abs(wdd)
+        ueq = np.sqrt(drive / wloss[w]) if wloss[w] > 0 else 0.0
+        if ueq > u:
+            u = ueq
+        r = 2.0 * wloss[w] * u / wmass[w]
+        if r > rate:
+            rate = r
+    n = int(np.ceil(rate * dt / 1.0))
+    if n < 1:
+        n = 1
+    if n > max_sub:
+        n = max_sub
+    return n
+
+
+@njit(cache=True)
 def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
-               conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0):
+               conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub):
     """Advance ``y`` by n_steps RK4 steps; F[k] is the forcing at half-step k (k0 = 2 * first step).
 
     Outputs y and the acceleration at the start of every step with (step0 + n) % out_every == 0.
-    Returns (number of outputs written, new hist_n).
+    Returns (number of outputs written, new hist_n, largest number of sub-steps used).
     """
     n = y.size
     k1 = np.empty(n)
@@ -348,10 +397,14 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wlos
     k3 = np.empty(n)
     k4 = np.empty(n)
     tmp = np.empty(n)
+    f = np.empty(F.shape[1])
     n_out = n_out0
+    nr = Ar.shape[0]
+    most = 1
     for s in range(n_steps):
         ti = k0 + 2 * s
-        _deriv(y, ti, 0, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+        _row(F, ti, f)
+        _deriv(y, f, 0, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
                conv, Kt, vhist, hist_n, dt, k1)
         if (step0 + s) % out_every == 0:
             for i in range(n):
@@ -359,20 +412,34 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wlos
             for i in range(6):
                 out_a[n_out, i] = k1[6 + i]
             n_out += 1
-        for i in range(n):
-            tmp[i] = y[i] + 0.5 * dt * k1[i]
-        _deriv(tmp, ti + 1, 1, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
-               conv, Kt, vhist, hist_n, dt, k2)
-        for i in range(n):
-            tmp[i] = y[i] + 0.5 * dt * k2[i]
-        _deriv(tmp, ti + 1, 1, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
-               conv, Kt, vhist, hist_n, dt, k3)
-        for i in range(n):
-            tmp[i] = y[i] + dt * k3[i]
-        _deriv(tmp, ti + 2, 2, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
-               conv, Kt, vhist, hist_n, dt, k4)
-        for i in range(n):
-            y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        nsub = 1
+        if wJ.shape[0] > 0 and not conv:
+            nsub = _substeps(y, k1, f, nf6, nr, wJ, wloss, wmass, wstiff, dt, max_sub)
+        if nsub > most:
+            most = nsub
+        h = dt / nsub
+        for sub in range(nsub):
+            p0 = ti + 2.0 * sub / nsub
+            if sub > 0:
+                _row(F, p0, f)
+                _deriv(y, f, 0, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+                       conv, Kt, vhist, hist_n, dt, k1)
+            for i in range(n):
+                tmp[i] = y[i] + 0.5 * h * k1[i]
+            _row(F, p0 + 1.0 / nsub, f)
+            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+                   conv, Kt, vhist, hist_n, dt, k2)
+            for i in range(n):
+                tmp[i] = y[i] + 0.5 * h * k2[i]
+            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+                   conv, Kt, vhist, hist_n, dt, k3)
+            for i in range(n):
+                tmp[i] = y[i] + h * k3[i]
+            _row(F, p0 + 2.0 / nsub, f)
+            _deriv(tmp, f, 2, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+                   conv, Kt, vhist, hist_n, dt, k4)
+            for i in range(n):
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         if conv:
             if hist_n == vhist.shape[0]:  # shift the ring (kept simple: the reference path)
                 for m in range(hist_n - 1):
@@ -382,7 +449,7 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wlos
             for j in range(6):
                 vhist[hist_n, j] = y[6 + j]
             hist_n += 1
-    return n_out, hist_n
+    return n_out, hist_n, most
 
 
 # ----------------------------------------------------------------------------- result
@@ -517,20 +584,35 @@ class TimeDomainTwin:
     """
 
     def __init__(self, model: VesselModel, ds: xr.Dataset, *, radiation_max_order: int = 10,
-                 radiation_tol: float = 0.02):
+                 radiation_tol: float = 0.02, radiation_pair_threshold: float = 0.01):
         if not np.any(model.free):
             raise TimeDomainError("the vessel has no free DOF (loading.free_dofs is empty): nothing to simulate")
         self.model = model
         self.ds = ds
-        self.M = _mass_and_added(model, ds)
-        f = np.flatnonzero(model.free)
-        Mi = np.zeros((6, 6))
-        Mi[np.ix_(f, f)] = np.linalg.inv(self.M[np.ix_(f, f)])
-        self.Minv = Mi
+        self.M = _mass_and_added(model, ds)  # with the database's A_inf; see mass_matrices()
         self.K = model.stiffness + model.mooring
         self._radiation = None
-        self._rad_args = dict(max_order=radiation_max_order, tol=radiation_tol)
+        # DOF pairs whose damping and added-mass coupling stay below 1 % of the geometric mean of their
+        # diagonal terms are left out: at that level they are BEM noise (e.g. surge-roll of a symmetric hull)
+        self._rad_args = dict(max_order=radiation_max_order, tol=radiation_tol,
+                              pair_threshold=radiation_pair_threshold)
         self._kernel_cache = {}
+
+    def mass_matrices(self, radiation: str):
+        """(M + A_inf, its inverse over the free DOFs) for a radiation mode.
+
+        The state-space fit estimates its own A_inf (database value + a small correction that keeps
+        the rational fit of the truncated frequency range proper; ``vtwin.radiation``); direct
+        convolution uses the database's.
+        """
+        if radiation == "state_space":
+            M = self.model.mass_matrix + self.radiation.a_inf
+        else:
+            M = _mass_and_added(self.model, self.ds)
+        f = np.flatnonzero(self.model.free)
+        Mi = np.zeros((6, 6))
+        Mi[np.ix_(f, f)] = np.linalg.inv(M[np.ix_(f, f)])
+        return M, Mi
 
     @property
     def radiation(self):
@@ -604,7 +686,8 @@ class TimeDomainTwin:
             Kt = np.zeros((1, 6, 6))
         wl = _wells(model, waves, opts)
         nw = len(wl.names)
-        self._check_time_step(dt, Bl, Ar, Br, Cr, waves, wl)
+        M, Minv = self.mass_matrices(opts.radiation)
+        self._check_time_step(dt, Minv, Bl, Ar, Br, Cr, waves, wl)
         # ---- forcing at half steps
         n_half = 2 * n_steps + 1
         nf6 = 6 if not opts.nonlinear else 12
@@ -671,6 +754,10 @@ class TimeDomainTwin:
         out_y = np.empty((block // opts.output_every + 2, ny))
         out_a = np.empty((block // opts.output_every + 2, 6))
         n_done_out = 0
+        max_sub_used = 1
+        if nw and conv:
+            raise TimeDomainError("wells='dynamic' needs radiation='state_space' (the convolution reference "
+                                  "cannot sub-step the stiff orifice flow)")
         while step < n_steps or step == n_steps:
             last = step == n_steps
             nblk = 0 if last else min(block, n_steps - step)
@@ -686,20 +773,23 @@ class TimeDomainTwin:
                         z = z * (0.5 - 0.5 * math.cos(math.pi * min(tt / opts.ramp_s, 1.0)))
                     Fp = np.asarray(nl.force(x6, z), float)
                     Rnl[:] = Fp - F0 + model.stiffness @ x6 - Fb[ti, 6:12]
-                    n_out, hist_n = _rk4_chunk(y, ti, 1, dt, Fb, nf6, self.Minv, self.K, Bl, B2, Ar, Br, Cr,
-                                               wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist, hist_n,
-                                               opts.output_every, step + s, out_y, out_a, n_out)
+                    n_out, hist_n, most = _rk4_chunk(y, ti, 1, dt, Fb, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr,
+                                                     wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist,
+                                                     hist_n, opts.output_every, step + s, out_y, out_a, n_out,
+                                                     MAX_SUBSTEPS)
+                    max_sub_used = max(max_sub_used, most)
             elif nblk:
-                n_out, hist_n = _rk4_chunk(y, 0, nblk, dt, Fb, nf6, self.Minv, self.K, Bl, B2, Ar, Br, Cr,
-                                           wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist, hist_n,
-                                           opts.output_every, step, out_y, out_a, 0)
+                n_out, hist_n, most = _rk4_chunk(y, 0, nblk, dt, Fb, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr,
+                                                 wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist, hist_n,
+                                                 opts.output_every, step, out_y, out_a, 0, MAX_SUBSTEPS)
+                max_sub_used = max(max_sub_used, most)
             if last:
                 if step % opts.output_every == 0:
                     dy = np.zeros(ny)
                     if opts.nonlinear:
                         z = waves.phasors(t0 + step * dt) if waves is not None else np.zeros(0, complex)
                         Rnl[:] = np.asarray(nl.force(y[:6], z), float) - F0 + model.stiffness @ y[:6] - Fb[0, 6:12]
-                    _deriv(y, 0, 0, Fb, nf6, self.Minv, self.K, Bl, B2, Ar, Br, Cr, wl.J, wl.loss, wl.mass,
+                    _deriv(y, Fb[0].copy(), 0, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr, wl.J, wl.loss, wl.mass,
                            wl.stiff, Rnl, conv, Kt, vhist, hist_n, dt, dy)
                     out_y[0] = y
                     out_a[0] = dy[6:12]
@@ -737,14 +827,17 @@ class TimeDomainTwin:
                 "radiation": opts.radiation, "radiation_states": int(nr), "nonlinear": opts.nonlinear,
                 "wells": opts.wells, "dynamic_wells": wl.info, "wave_components": waves.n if waves else 0,
                 "viscous_linear_N_s_m": Bl.tolist(), "viscous_quadratic": B2.tolist(), "notes": notes,
-                "outputs": n_done_out}
+                "outputs": n_done_out, "well_substeps_max": int(max_sub_used)}
+        if max_sub_used >= MAX_SUBSTEPS:
+            notes.append(f"the well orifice flow hit the sub-step cap ({MAX_SUBSTEPS}): the opening is nearly "
+                         "closed; its columns are effectively locked to the hull")
         if nl is not None:
             info["nonlinear_fallbacks"] = int(getattr(nl, "fallback_count", 0))
         return SimulationResult(t=T, x=Y[:, :6], v=Y[:, 6:12], a=A, wells=Y[:, 12 + nr:12 + nr + nw],
                                 well_names=wl.names, model=model, waves=waves, info=info)
 
-    def _check_time_step(self, dt, Bl, Ar, Br, Cr, waves, wl):
-        A = _linear_system(self.Minv, self.K, Bl, Ar, Br, Cr, self.model.free)
+    def _check_time_step(self, dt, Minv, Bl, Ar, Br, Cr, waves, wl):
+        A = _linear_system(Minv, self.K, Bl, Ar, Br, Cr, self.model.free)
         lam = np.linalg.eigvals(A) if A.size else np.zeros(0)
         if lam.size and np.max(lam.real) > 1e-9 * max(1.0, np.max(np.abs(lam))):
             raise TimeDomainError(

@@ -1,0 +1,58 @@
+"""CLI contract of the time-domain commands: vtwin simulate / vtwin decay (issue 3)."""
+
+import json
+import numpy as np
+import pytest
+
+from vtwin.cli import main
+
+
+def _json(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_simulate_json_and_recording(capsys, tmp_path):
+    from vessel_sim.recording import read_recording
+
+    out = tmp_path / "run"
+    d = _json(capsys, ["simulate", "wtiv", "--hs-m", "2", "--tp-s", "8.5", "--heading-deg", "135",
+                       "--duration-s", "200", "--dt-s", "0.1", "--seed", "3", "--skip-s", "40",
+                       "--out", str(out), "--json"])
+    assert d["steps"] == 2000 and d["real_time_factor"] > 0
+    for k in ("heave_m", "roll_deg", "pitch_deg"):
+        assert d["motions"][k]["significant"] > 0
+    assert "vertical_acc_m_s2" in d["points"]["P5_helideck"]
+    rec = read_recording(out)
+    assert rec.trial["kind"] == "irregular" and rec.trial["heading_deg"] == 135.0
+    t, pose = rec.pose
+    assert t.size == 2001 and abs(t[-1] - 200.0) < 1e-6
+    # the recorded roll has the statistics the command reported
+    sel = t >= 40
+    assert abs(2 * np.std(np.degrees(pose[sel, 3])) / d["motions"]["roll_deg"]["significant"] - 1) < 1e-6
+    assert set(rec.imu) == set(d["points"])  # one IMU per named point of the vessel file
+    tt, f, w = rec.imu["cog"]
+    assert abs(np.mean(f[:, 2]) - 9.81) < 0.05  # specific force at the CoG: gravity plus a zero-mean heave acc
+    assert "origin" in rec.probes
+    # re-running into the same directory is refused unless --overwrite
+    assert main(["simulate", "wtiv", "--duration-s", "20", "--out", str(out)]) == 2
+    assert "overwrite" in capsys.readouterr().err
+
+
+def test_decay_json(capsys):
+    d = _json(capsys, ["decay", "wtiv", "--dof", "roll", "--initial-deg", "5", "--json"])
+    for k in ("period_s", "damping_ratio", "log_decrement_mu", "peaks"):
+        assert k in d
+    assert 10 < d["period_s"] < 20 and 0 < d["damping_ratio"] < 0.2
+    assert abs(d["peaks"][0]["value"]) <= 5.0 + 1e-6
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["simulate", "wtiv", "--duration-s", "50", "--dt-s", "2.0"], "dt_s"),
+    (["decay", "wtiv", "--dof", "heave", "--initial-deg", "3"], "--initial-m"),
+    (["decay", "wtiv", "--dof", "roll", "--initial-deg", "5", "--wells", "dynamic"], "opening_area_m2"),
+])
+def test_bad_input_is_one_line_exit_2(capsys, argv, msg):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert msg in err and err.count("\n") == 1
