@@ -64,6 +64,7 @@ except ImportError:  # pragma: no cover
         return (lambda f: f) if not a or not callable(a[0]) else a[0]
 
 
+HORIZONTAL = np.array([0, 1, 5])  # surge, sway, yaw
 MAX_SUBSTEPS = 2000  # per step, for the stiff orifice flow of nearly closed wells
 
 # ----------------------------------------------------------------------------- options
@@ -84,6 +85,13 @@ class SimulationOptions:
     ramp_s : cosine ramp of the wave forcing over the first ramp_s seconds (0: none)
     output_every : keep every n-th step
     chunk_steps : steps per streamed chunk
+    slow_drift : "exclude" (default, as in the model tests of ``000_...``: soft springs keep the
+        model on station) or "include".  The nonlinear Froude-Krylov force has a mean (drift) part;
+        on a soft mooring it makes the hull wander metres away while diffraction stays at the mean
+        position.  "exclude" evaluates the nonlinear force with surge, sway and yaw reduced to their
+        wave-frequency part (minus a first-order low-pass of time constant ``slow_drift_tau_s``) and
+        removes the low-pass of the nonlinear remainder in surge, sway and yaw.  The twin has no
+        other second-order force.
     """
 
     duration_s: float = 600.0
@@ -100,6 +108,8 @@ class SimulationOptions:
     chunk_steps: int = 8192
     radiation_max_order: int = 10
     radiation_tol: float = 0.02
+    slow_drift: str = "exclude"
+    slow_drift_tau_s: float = 20.0
 
     def validate(self):
         if not (self.duration_s > 0 and math.isfinite(self.duration_s)):
@@ -112,6 +122,10 @@ class SimulationOptions:
             raise TimeDomainError(f"wells must be 'static' or 'dynamic', got {self.wells!r}")
         if self.viscous_model not in ("constant", "eq7"):
             raise TimeDomainError(f"viscous_model must be 'constant' or 'eq7', got {self.viscous_model!r}")
+        if self.slow_drift not in ("exclude", "include"):
+            raise TimeDomainError(f"slow_drift must be 'exclude' or 'include', got {self.slow_drift!r}")
+        if not self.slow_drift_tau_s > 0:
+            raise TimeDomainError("slow_drift_tau_s must be > 0 s")
         if self.output_every < 1 or self.chunk_steps < 1:
             raise TimeDomainError("output_every and chunk_steps must be >= 1")
         for name in ("initial_displacement", "initial_velocity"):
@@ -728,6 +742,10 @@ class TimeDomainTwin:
             vhist[0] = y[6:12]
             hist_n = 1
         Rnl = np.zeros(6)
+        exclude = opts.nonlinear and opts.slow_drift == "exclude"
+        alpha = dt / opts.slow_drift_tau_s
+        slow_x = np.zeros(3)
+        slow_r = np.zeros(3)
         # ---- outputs
         n_out_total = n_steps // opts.output_every + 1
         keep_t, keep_y, keep_a = [], [], []
@@ -766,13 +784,19 @@ class TimeDomainTwin:
             if opts.nonlinear and nblk:
                 for s in range(nblk):
                     ti = 2 * s
-                    x6 = y[:6]
+                    x6 = y[:6].copy()
                     z = waves.phasors(t0 + (step + s) * dt) if waves is not None else np.zeros(0, complex)
                     if opts.ramp_s > 0 and waves is not None:
                         tt = (step + s) * dt
                         z = z * (0.5 - 0.5 * math.cos(math.pi * min(tt / opts.ramp_s, 1.0)))
+                    if exclude:
+                        slow_x += alpha * (x6[HORIZONTAL] - slow_x)
+                        x6[HORIZONTAL] -= slow_x
                     Fp = np.asarray(nl.force(x6, z), float)
                     Rnl[:] = Fp - F0 + model.stiffness @ x6 - Fb[ti, 6:12]
+                    if exclude:
+                        slow_r += alpha * (Rnl[HORIZONTAL] - slow_r)
+                        Rnl[HORIZONTAL] -= slow_r
                     n_out, hist_n, most = _rk4_chunk(y, ti, 1, dt, Fb, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr,
                                                      wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist,
                                                      hist_n, opts.output_every, step + s, out_y, out_a, n_out,
@@ -786,9 +810,7 @@ class TimeDomainTwin:
             if last:
                 if step % opts.output_every == 0:
                     dy = np.zeros(ny)
-                    if opts.nonlinear:
-                        z = waves.phasors(t0 + step * dt) if waves is not None else np.zeros(0, complex)
-                        Rnl[:] = np.asarray(nl.force(y[:6], z), float) - F0 + model.stiffness @ y[:6] - Fb[0, 6:12]
+                    # (nonlinear: the remainder of the last step is kept for this final sample)
                     _deriv(y, Fb[0].copy(), 0, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr, wl.J, wl.loss, wl.mass,
                            wl.stiff, Rnl, conv, Kt, vhist, hist_n, dt, dy)
                     out_y[0] = y
