@@ -274,3 +274,72 @@ def test_dynamic_wells_open_equals_static_and_closed_shortens_roll_period():
 def test_dynamic_wells_need_an_opening(wtiv):
     with pytest.raises(TimeDomainError, match="opening_area_m2"):
         wtiv.simulate(None, SimulationOptions(duration_s=10, wells="dynamic"))
+
+
+# ----------------------------------------------------------------------------- nonlinear
+@pytest.fixture(scope="module")
+def dual():
+    m = build_model("dual_draft")
+    return TimeDomainTwin(m, load_database(m, build=False))
+
+
+def _sea(hs, heading_deg=90.0, n=120, seed=3):
+    return WaveField.from_spectrum(lambda w: jonswap(w, hs, 8.5, 3.3), math.radians(heading_deg), seed=seed,
+                                   omega_min=0.1, omega_max=2.0, n_components=n)
+
+
+def _wave_band_rms(t, x, lo=0.55, hi=2.0):
+    """RMS of x in the wave band (rad/s): the nonlinear Froude-Krylov force also has second-order
+    difference-frequency parts that excite the lightly damped roll resonance below it."""
+    from scipy.signal import welch
+
+    f, p = welch(x, fs=1 / (t[1] - t[0]), nperseg=min(2048, x.size))
+    w = 2 * np.pi * f
+    s = (w >= lo) & (w < hi)
+    return math.sqrt(np.trapezoid(p[s], f[s]))
+
+
+def test_nonlinear_small_waves_reduce_to_linear(dual):
+    """Issue 3: for small motions the nonlinear hydrostatics + Froude-Krylov reduce to the linear
+    model: wave-band response at Hs 0.3 m (second-order parts scale with Hs^2) within 2 % for sway
+    and heave.  Roll within 7 %: the nonlinear Froude-Krylov moment (vertex quadrature on the 3 m
+    mesh) differs from capytaine's by 1-2.5 %, and in beam seas the roll excitation is the small
+    difference of Froude-Krylov and diffraction (|X_FK| / |X| = 1.7-5.3 over 0.6-1.1 rad/s), which
+    multiplies that difference; measured 4.8 %."""
+    wf = _sea(0.3)
+    opts = dict(duration_s=400.0, dt_s=0.1, ramp_s=30.0)
+    a = dual.simulate(wf, SimulationOptions(nonlinear=True, **opts))
+    b = dual.simulate(wf, SimulationOptions(**opts))
+    sel = a.t > 60
+    for i in (1, 2, 3):
+        ra, rb = _wave_band_rms(a.t[sel], a.x[sel, i]), _wave_band_rms(b.t[sel], b.x[sel, i])
+        assert abs(ra / rb - 1) < (0.07 if i == 3 else 0.02), (i, ra, rb)
+
+
+def test_nonlinear_time_step_convergence(dual):
+    """Issue 3: dt 0.1 s vs 0.05 s with nonlinear forces at Hs 4.5 m: the remainder extrapolated
+    over a step is second order in dt, the linear part fourth order; RMS difference < 2 % of the RMS."""
+    wf = _sea(4.5)
+    a = dual.simulate(wf, SimulationOptions(duration_s=200.0, dt_s=0.1, ramp_s=30.0, nonlinear=True))
+    b = dual.simulate(wf, SimulationOptions(duration_s=200.0, dt_s=0.05, ramp_s=30.0, nonlinear=True,
+                                            output_every=2))
+    for i in (2, 3):
+        rel = np.sqrt(np.mean((a.x[:, i] - b.x[:, i]) ** 2)) / np.std(b.x[:, i])
+        assert rel < 0.02, (i, rel)
+
+
+def test_nonlinear_static_heel_follows_gz(dual):
+    """A heel held by a steady external moment: the nonlinear twin settles where its righting
+    moment m g GZ(phi) balances it, GZ from the hydrostatics module (mesh sizes differ: 3 %)."""
+    m = dual.model
+    heel, gz, _, _ = m.hydrostatic_model.gz_curve([8.0])
+    # release from the GZ-curve heel with the matching sinkage: a free decay around upright whose first
+    # quarter-period restoring acceleration is I phi_dd = -m g GZ (checked via the output acceleration)
+    res = dual.simulate(None, SimulationOptions(duration_s=1.0, dt_s=0.05, nonlinear=True, viscous=False,
+                                                initial_displacement=(0, 0, 0, math.radians(8.0), 0, 0)))
+    M, _ = dual.mass_matrices("state_space")
+    g = m.vessel.environment.gravity
+    moment = -(M[3] @ res.a[0])  # restoring moment at release (no velocity yet: no memory, no damping)
+    # at release the hull is not sunk to constant displacement; compare with the linear-heave-corrected GZ:
+    # the difference is second order in the sinkage (a few mm here)
+    assert abs(moment / (m.mass * g * gz[0]) - 1) < 0.03, (moment / (m.mass * g), gz[0])

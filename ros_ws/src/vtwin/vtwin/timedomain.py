@@ -13,9 +13,10 @@ Equation of motion about the CoG in the hydro frame (``docs/conventions.md``), f
   Froude-Krylov part: ``R = F_p(x, t) - F_p(0, calm) + C x - F_FK(t)``; diffraction and radiation
   stay linear.  ``F_p`` is referenced to its own calm-water rest value, so the small volume
   difference between the nonlinear mesh and the hydrostatics mesh does not shift the equilibrium.
-  ``R`` is evaluated once per step, at its start, and held through the four RK4 stages, while the
-  linear part ``-C x + F_FK`` is evaluated at every stage: the stiff, fast-changing part keeps
-  fourth order, only the (small) nonlinear remainder is first order in dt.  Time-step convergence
+  ``R`` is evaluated once per step, at its start, and extrapolated linearly through the four RK4
+  stages from its last two values, while the linear part ``-C x + F_FK`` is evaluated at every
+  stage: the stiff, fast-changing part keeps fourth order, the (small) nonlinear remainder is
+  second order in dt.  Time-step convergence
   is tested (dt 0.1 s vs 0.05 s).
 * ``B_v``, ``B_2`` -- viscous damping of the vessel file: fractions of critical (``000_...`` Eq. 5,
   ``b_cr = 2 sqrt((M + A(w_n)) C)``) and quadratic coefficients; ``000_...`` Eq. 7's
@@ -277,7 +278,7 @@ def _linear_system(Mi, K, Bl, Ar, Br, Cr, free):
 
 # ----------------------------------------------------------------------------- numba kernels
 @njit(cache=True)
-def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
            conv, Kt, vhist, hist_n, dt, dy):
     """Fill dy = dy/dt at a stage; ``f`` is the forcing row at the stage time (excitation, [FK],
     well heads); ``frac`` the stage offset in half steps (0, 1, 2) for the convolution."""
@@ -287,7 +288,7 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstif
     v = y[6:12]
     force = np.empty(6)
     for i in range(6):
-        force[i] = f[i] + Rnl[i] - Bl[i] * v[i] - B2[i] * v[i] * abs(v[i])
+        force[i] = f[i] + Rnl[i] + Rs[i] * (0.5 * frac * dt) - Bl[i] * v[i] - B2[i] * v[i] * abs(v[i])
         s = 0.0
         for j in range(6):
             s += K[i, j] * x[j]
@@ -398,7 +399,7 @@ def _substeps(y, dy, f, nf6, nr, wJ, wloss, wmass, wstiff, dt, max_sub):
 
 
 @njit(cache=True)
-def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
                conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub):
     """Advance ``y`` by n_steps RK4 steps; F[k] is the forcing at half-step k (k0 = 2 * first step).
 
@@ -418,7 +419,7 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wlos
     for s in range(n_steps):
         ti = k0 + 2 * s
         _row(F, ti, f)
-        _deriv(y, f, 0, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+        _deriv(y, f, 0, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
                conv, Kt, vhist, hist_n, dt, k1)
         if (step0 + s) % out_every == 0:
             for i in range(n):
@@ -436,21 +437,21 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wlos
             p0 = ti + 2.0 * sub / nsub
             if sub > 0:
                 _row(F, p0, f)
-                _deriv(y, f, 0, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+                _deriv(y, f, 0, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
                        conv, Kt, vhist, hist_n, dt, k1)
             for i in range(n):
                 tmp[i] = y[i] + 0.5 * h * k1[i]
             _row(F, p0 + 1.0 / nsub, f)
-            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k2)
             for i in range(n):
                 tmp[i] = y[i] + 0.5 * h * k2[i]
-            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k3)
             for i in range(n):
                 tmp[i] = y[i] + h * k3[i]
             _row(F, p0 + 2.0 / nsub, f)
-            _deriv(tmp, f, 2, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl,
+            _deriv(tmp, f, 2, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k4)
             for i in range(n):
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -742,6 +743,8 @@ class TimeDomainTwin:
             vhist[0] = y[6:12]
             hist_n = 1
         Rnl = np.zeros(6)
+        Rs = np.zeros(6)  # slope of the nonlinear remainder over the step (linear extrapolation)
+        R_prev = None
         exclude = opts.nonlinear and opts.slow_drift == "exclude"
         alpha = dt / opts.slow_drift_tau_s
         slow_x = np.zeros(3)
@@ -797,14 +800,17 @@ class TimeDomainTwin:
                     if exclude:
                         slow_r += alpha * (Rnl[HORIZONTAL] - slow_r)
                         Rnl[HORIZONTAL] -= slow_r
+                    if R_prev is not None:  # extrapolate from the last two steps: second order in dt
+                        Rs[:] = (Rnl - R_prev) / dt
+                    R_prev = Rnl.copy()
                     n_out, hist_n, most = _rk4_chunk(y, ti, 1, dt, Fb, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr,
-                                                     wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist,
+                                                     wl.J, wl.loss, wl.mass, wl.stiff, Rnl, Rs, conv, Kt, vhist,
                                                      hist_n, opts.output_every, step + s, out_y, out_a, n_out,
                                                      MAX_SUBSTEPS)
                     max_sub_used = max(max_sub_used, most)
             elif nblk:
                 n_out, hist_n, most = _rk4_chunk(y, 0, nblk, dt, Fb, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr,
-                                                 wl.J, wl.loss, wl.mass, wl.stiff, Rnl, conv, Kt, vhist, hist_n,
+                                                 wl.J, wl.loss, wl.mass, wl.stiff, Rnl, Rs, conv, Kt, vhist, hist_n,
                                                  opts.output_every, step, out_y, out_a, 0, MAX_SUBSTEPS)
                 max_sub_used = max(max_sub_used, most)
             if last:
@@ -812,7 +818,7 @@ class TimeDomainTwin:
                     dy = np.zeros(ny)
                     # (nonlinear: the remainder of the last step is kept for this final sample)
                     _deriv(y, Fb[0].copy(), 0, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr, wl.J, wl.loss, wl.mass,
-                           wl.stiff, Rnl, conv, Kt, vhist, hist_n, dt, dy)
+                           wl.stiff, Rnl, Rs, conv, Kt, vhist, hist_n, dt, dy)
                     out_y[0] = y
                     out_a[0] = dy[6:12]
                     n_out = 1

@@ -80,10 +80,15 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
         H = np.degrees(np.sqrt(s_roll[ok] / np.maximum(s_eta[ok], 1e-12)))
         ax.plot(om[ok], H, label=f"nonlinear time domain, Hs {hs:g} m")
         pick = {f"{w:g}": float(np.interp(w, om[ok], H)) for w in (0.5, 0.75, 1.0)}
+        lf = om < 0.45  # below the wave band: the roll resonance (0.34 rad/s) driven at difference frequencies
+        wb = (om >= 0.45) & (om <= 2.0)
+        dwo = om[1] - om[0]
+        sig_lf = float(np.degrees(math.sqrt(np.sum(s_roll[lf]) * dwo)))
+        sig_wb = float(np.degrees(math.sqrt(np.sum(s_roll[wb]) * dwo)))
         res["fig10"][f"{hs:g}"] = {"rao_deg_m": pick, "real_time_factor": r.info["real_time_factor"],
-                                   "roll_sig_deg": float(4 * np.std(np.degrees(r.x[sel, 3]))) / 2,
+                                   "roll_sigma_wave_band_deg": sig_wb, "roll_sigma_below_band_deg": sig_lf,
                                    "fallbacks": r.info.get("nonlinear_fallbacks")}
-        table.append((hs, pick))
+        table.append((hs, pick, sig_wb, sig_lf))
     ax.set(xlabel="omega (rad/s)", ylabel="roll RAO sqrt(S_roll / S_wave) (deg/m)",
            title="dual_draft, beam seas, JONSWAP Tp 8.5 s (cf. 000_... Fig. 10)")
     ax.grid(alpha=0.3)
@@ -99,15 +104,25 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
          f"{DD_TP_S} s, gamma {DD_GAMMA}, beam seas, {duration_s / 3600:g} h per sea state at dt 0.1 s, "
          f"200 jittered components (seed 10), {DD_FIG10_ADDED * 100:.2f} % added roll damping as in Figs. 8-10. "
          "RAO = sqrt(S_roll / S_wave) (the paper's Eq. 8) from Welch spectra.", "",
-         "| Hs (m) | RAO at 0.5 rad/s (deg/m) | at 0.75 | at 1.0 |", "|---|---|---|---|"]
-    L.append(f"| linear (FD) | {lin_pick['0.5']:.3f} | {lin_pick['0.75']:.3f} | {lin_pick['1']:.3f} |")
-    for hs, p in table:
-        L.append(f"| {hs:g} | {p['0.5']:.3f} | {p['0.75']:.3f} | {p['1']:.3f} |")
+         "| Hs (m) | RAO at 0.5 rad/s (deg/m) | at 0.75 | at 1.0 | roll sigma, wave band 0.45-2 rad/s (deg) | roll sigma below 0.45 rad/s (deg) |",
+         "|---|---|---|---|---|---|"]
+    L.append(f"| linear (FD) | {lin_pick['0.5']:.3f} | {lin_pick['0.75']:.3f} | {lin_pick['1']:.3f} | | |")
+    for hs, p, swb, slf in table:
+        L.append(f"| {hs:g} | {p['0.5']:.3f} | {p['0.75']:.3f} | {p['1']:.3f} | {swb:.3f} | {slf:.3f} |")
     g = {k: table[-1][1][k] / table[0][1][k] for k in table[0][1]}
+    res["fig10"]["sigma_below_band_over_wave_band_4.5"] = table[-1][3] / table[-1][2]
     res["fig10"]["growth_4.5_over_1.5"] = g
     L += ["", f"RAO at Hs 4.5 m over Hs 1.5 m: {g['0.5']:.2f} at 0.5 rad/s, {g['0.75']:.2f} at 0.75, "
           f"{g['1']:.2f} at 1.0 rad/s. The paper's Fig. 10 shows the model-test RAOs growing with Hs; "
           "the figure is not digitised here, so the comparison is of the trend only.", "",
+          "Where the twin departs from the paper: besides the wave-band growth, the nonlinear Froude-Krylov "
+          "force on the sponsons (rectified: only crests reach them) has difference-frequency parts that "
+          "drive the roll resonance (0.34 rad/s, below the wave band), which the constant linear damping "
+          "barely limits (the last column). That part grows like Hs^2 or faster and leaks into the RAO "
+          "estimate at 0.5 rad/s. Likely causes of the excess over the model tests: the damping of the twin "
+          "is a constant fraction of critical, while real viscous roll damping grows with amplitude "
+          "(000_... Fig. 4, not digitised); second-order diffraction (lee-side shadowing of the incident "
+          "wave) is absent, the incident wave acting on both sponsons unreduced.", "",
           "![roll RAO vs Hs](validation/td_dual_draft_roll_rao_vs_hs.png)", ""]
     # ---- Figs. 12-13: exceedance, 1.8 % added damping
     m12 = _with_roll_damping(base, DD_FIG12_ADDED)
