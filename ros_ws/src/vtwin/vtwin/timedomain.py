@@ -54,6 +54,7 @@ import xarray as xr
 from . import DOF_NAMES, hydrodb
 from .errors import TimeDomainError
 from .model import VesselModel, point_jacobian
+from .nonlinear import nl_force_kernel
 from .waves import WaveField, harmonic_series
 
 LOG = logging.getLogger(__name__)
@@ -276,13 +277,29 @@ def _linear_system(Mi, K, Bl, Ar, Br, Cr, free):
     return A
 
 
+def _csr(M):
+    from scipy.sparse import csr_matrix
+
+    c = csr_matrix(np.asarray(M, float))
+    return c.indptr.astype(np.int64), c.indices.astype(np.int64), c.data.astype(float)
+
+
+def _sparse_state_space(Ar, Br, Cr):
+    """(nr, Ar, Br and Cr^T as compressed rows) for the kernels: a block-diagonal Ar costs 2 nr
+    multiplications per stage instead of nr^2."""
+    nr = int(Ar.shape[0])
+    if nr == 0:
+        e_i, e_f = np.zeros(1, np.int64), np.zeros(0, np.int64)
+        return (0, e_i, e_f, np.zeros(0), e_i, e_f, np.zeros(0), e_i, e_f, np.zeros(0))
+    return (nr, *_csr(Ar), *_csr(Br), *_csr(np.asarray(Cr).T))
+
+
 # ----------------------------------------------------------------------------- numba kernels
 @njit(cache=True)
-def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
+def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
            conv, Kt, vhist, hist_n, dt, dy):
     """Fill dy = dy/dt at a stage; ``f`` is the forcing row at the stage time (excitation, [FK],
     well heads); ``frac`` the stage offset in half steps (0, 1, 2) for the convolution."""
-    nr = Ar.shape[0]
     nw = wJ.shape[0]
     x = y[0:6]
     v = y[6:12]
@@ -316,18 +333,17 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstif
                     s += h * (Kt[c2, i, j] * vhist[n, j] + Kt[0, i, j] * v[j])
             force[i] -= s
     else:
+        # state-space memory; Ar, Br, Cr^T in compressed-row form (Ar is block diagonal, 2x2 blocks)
         xr = y[12:12 + nr]
-        for i in range(6):
-            s = 0.0
-            for k in range(nr):
-                s += Cr[i, k] * xr[k]
-            force[i] -= s
         for k in range(nr):
+            xk = xr[k]
+            for q in range(Cp[k], Cp[k + 1]):
+                force[Ci[q]] -= Cv[q] * xk
             s = 0.0
-            for kk in range(nr):
-                s += Ar[k, kk] * xr[kk]
-            for j in range(6):
-                s += Br[k, j] * v[j]
+            for q in range(Ap[k], Ap[k + 1]):
+                s += Av[q] * xr[Ai[q]]
+            for q in range(Bp[k], Bp[k + 1]):
+                s += Bv[q] * v[Bi[q]]
             dy[12 + k] = s
     # well water columns
     o = 12 + nr
@@ -399,7 +415,7 @@ def _substeps(y, dy, f, nf6, nr, wJ, wloss, wmass, wstiff, dt, max_sub):
 
 
 @njit(cache=True)
-def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
+def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
                conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub):
     """Advance ``y`` by n_steps RK4 steps; F[k] is the forcing at half-step k (k0 = 2 * first step).
 
@@ -414,16 +430,18 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wlos
     tmp = np.empty(n)
     f = np.empty(F.shape[1])
     n_out = n_out0
-    nr = Ar.shape[0]
     most = 1
     for s in range(n_steps):
         ti = k0 + 2 * s
         _row(F, ti, f)
-        _deriv(y, f, 0, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
+        _deriv(y, f, 0, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
                conv, Kt, vhist, hist_n, dt, k1)
         if (step0 + s) % out_every == 0:
-            for i in range(n):
+            # 6 DOF displacements and velocities, then the well columns (not the radiation states)
+            for i in range(12):
                 out_y[n_out, i] = y[i]
+            for i in range(12 + nr, n):
+                out_y[n_out, i - nr] = y[i]
             for i in range(6):
                 out_a[n_out, i] = k1[6 + i]
             n_out += 1
@@ -437,21 +455,21 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wlos
             p0 = ti + 2.0 * sub / nsub
             if sub > 0:
                 _row(F, p0, f)
-                _deriv(y, f, 0, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
+                _deriv(y, f, 0, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
                        conv, Kt, vhist, hist_n, dt, k1)
             for i in range(n):
                 tmp[i] = y[i] + 0.5 * h * k1[i]
             _row(F, p0 + 1.0 / nsub, f)
-            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
+            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k2)
             for i in range(n):
                 tmp[i] = y[i] + 0.5 * h * k2[i]
-            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
+            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k3)
             for i in range(n):
                 tmp[i] = y[i] + h * k3[i]
             _row(F, p0 + 2.0 / nsub, f)
-            _deriv(tmp, f, 2, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wloss, wmass, wstiff, Rnl, Rs,
+            _deriv(tmp, f, 2, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k4)
             for i in range(n):
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -464,6 +482,60 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, Ar, Br, Cr, wJ, wlos
             for j in range(6):
                 vhist[hist_n, j] = y[6 + j]
             hist_n += 1
+    return n_out, hist_n, most
+
+
+@njit(cache=True)
+def _nl_block(y, nblk, step0, t_rel0, dt, F, nf6, Minv, K, Khs, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv,
+              wJ, wloss, wmass, wstiff, Rnl, Rs, Rprev, state, conv, Kt, vhist, hist_n, out_every, out_y, out_a,
+              max_sub, z, rot, ramp_s, F0, exclude, alpha, slow_x, slow_r, zr, x6, outF, counters, kargs):
+    """Nonlinear steps without leaving compiled code: per step the pressure force on the instantaneous
+    wetted surface (vtwin.nonlinear.nl_force_kernel), the remainder R and its slope, one RK4 step, and
+    the phasors advanced by exp(-i w dt).  ``state[0]`` = 1 once a previous R exists."""
+    n_out = 0
+    most = 1
+    nc = z.shape[0]
+    for s in range(nblk):
+        t = t_rel0 + s * dt
+        r = 1.0
+        if ramp_s > 0.0:
+            q = t / ramp_s
+            if q > 1.0:
+                q = 1.0
+            r = 0.5 - 0.5 * np.cos(np.pi * q)
+        for i in range(nc):
+            zr[i] = z[i] * r
+        for i in range(6):
+            x6[i] = y[i]
+        if exclude:
+            for h in range(3):
+                j = 0 if h == 0 else (1 if h == 1 else 5)
+                slow_x[h] += alpha * (x6[j] - slow_x[h])
+                x6[j] -= slow_x[h]
+        nl_force_kernel(x6, zr, outF, counters, *kargs)
+        for i in range(6):
+            acc = outF[i] - F0[i] - F[2 * s, 6 + i]
+            for j in range(6):
+                acc += Khs[i, j] * x6[j]
+            Rnl[i] = acc
+        if exclude:
+            for h in range(3):
+                j = 0 if h == 0 else (1 if h == 1 else 5)
+                slow_r[h] += alpha * (Rnl[j] - slow_r[h])
+                Rnl[j] -= slow_r[h]
+        if state[0] > 0:
+            for i in range(6):
+                Rs[i] = (Rnl[i] - Rprev[i]) / dt
+        for i in range(6):
+            Rprev[i] = Rnl[i]
+        state[0] = 1
+        n_out, hist_n, m = _rk4_chunk(y, 2 * s, 1, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
+                                      Cv, wJ, wloss, wmass, wstiff, Rnl, Rs, conv, Kt, vhist, hist_n, out_every,
+                                      step0 + s, out_y, out_a, n_out, max_sub)
+        if m > most:
+            most = m
+        for i in range(nc):
+            z[i] = z[i] * rot[i]
     return n_out, hist_n, most
 
 
@@ -665,7 +737,8 @@ class TimeDomainTwin:
         ----------
         waves : incident waves (None or an empty field: calm water)
         options : :class:`SimulationOptions`
-        sink : callable(chunk: dict) receiving each streamed chunk (``t``, ``y``, ``a`` arrays)
+        sink : callable(chunk: dict) receiving each streamed chunk: ``t`` (n,), ``y`` (n, 12 + 2 nw) =
+            6-DOF displacements, velocities, well column elevations and their rates, ``a`` (n, 6)
         keep : keep the time series in the result (False: memory stays flat; use ``sink``)
         nonlinear_model : a prepared :class:`vtwin.nonlinear.NonlinearHydro` (else built here)
         """
@@ -703,6 +776,7 @@ class TimeDomainTwin:
         nw = len(wl.names)
         M, Minv = self.mass_matrices(opts.radiation)
         self._check_time_step(dt, Minv, Bl, Ar, Br, Cr, waves, wl)
+        SP = _sparse_state_space(Ar, Br, Cr)
         # ---- forcing at half steps
         n_half = 2 * n_steps + 1
         nf6 = 6 if not opts.nonlinear else 12
@@ -744,7 +818,9 @@ class TimeDomainTwin:
             hist_n = 1
         Rnl = np.zeros(6)
         Rs = np.zeros(6)  # slope of the nonlinear remainder over the step (linear extrapolation)
-        R_prev = None
+        R_prev = np.zeros(6)
+        nl_state = np.zeros(1, np.int64)
+        rot = np.exp(-1j * waves.omega * dt) if (waves is not None and opts.nonlinear) else np.zeros(0, complex)
         exclude = opts.nonlinear and opts.slow_drift == "exclude"
         alpha = dt / opts.slow_drift_tau_s
         slow_x = np.zeros(3)
@@ -753,26 +829,37 @@ class TimeDomainTwin:
         n_out_total = n_steps // opts.output_every + 1
         keep_t, keep_y, keep_a = [], [], []
         wall0 = time.perf_counter()
-        cs = opts.chunk_steps if not opts.nonlinear else 1
         step = 0
         t0 = waves.t0 if waves is not None else 0.0
         F = np.zeros((0, nf6 + nw))
         Fstart = 0
         chunk_out_y, chunk_out_a, chunk_t = [], [], []
 
+        table = {}
+
         def forcing(k_from, k_to):
-            """Forcing rows for half steps [k_from, k_to)."""
+            """Forcing rows for half steps [k_from, k_to).
+
+            Waves on a uniform (FFT) grid: one inverse FFT for the whole run, sliced (it holds
+            8 bytes x channels x 2 per step: 10 MB for 3 h of 6 channels); other waves: direct sums
+            per chunk (memory flat with duration)."""
             if waves is None:
                 return np.zeros((k_to - k_from, nf6 + nw))
             tt = t0 + 0.5 * dt * np.arange(k_from, k_to)
-            Fk = harmonic_series(coef, waves.omega, tt - waves.t0, uniform=waves.uniform, d_omega=waves.d_omega)
+            if waves.uniform:
+                if "all" not in table:
+                    table["all"] = harmonic_series(coef, waves.omega, t0 + 0.5 * dt * np.arange(n_half) - waves.t0,
+                                                   uniform=True, d_omega=waves.d_omega)
+                Fk = table["all"][k_from:k_to].copy()
+            else:
+                Fk = harmonic_series(coef, waves.omega, tt - waves.t0)
             if opts.ramp_s > 0:
                 ramp = np.clip((tt - t0) / opts.ramp_s, 0.0, 1.0)
                 Fk *= (0.5 - 0.5 * np.cos(np.pi * ramp))[:, None]
             return Fk
 
         block = max(opts.chunk_steps, 1)
-        out_y = np.empty((block // opts.output_every + 2, ny))
+        out_y = np.empty((block // opts.output_every + 2, 12 + 2 * nw))
         out_a = np.empty((block // opts.output_every + 2, 6))
         n_done_out = 0
         max_sub_used = 1
@@ -785,31 +872,15 @@ class TimeDomainTwin:
             Fb = forcing(2 * step, 2 * (step + nblk) + 1)
             n_out = 0
             if opts.nonlinear and nblk:
-                for s in range(nblk):
-                    ti = 2 * s
-                    x6 = y[:6].copy()
-                    z = waves.phasors(t0 + (step + s) * dt) if waves is not None else np.zeros(0, complex)
-                    if opts.ramp_s > 0 and waves is not None:
-                        tt = (step + s) * dt
-                        z = z * (0.5 - 0.5 * math.cos(math.pi * min(tt / opts.ramp_s, 1.0)))
-                    if exclude:
-                        slow_x += alpha * (x6[HORIZONTAL] - slow_x)
-                        x6[HORIZONTAL] -= slow_x
-                    Fp = np.asarray(nl.force(x6, z), float)
-                    Rnl[:] = Fp - F0 + model.stiffness @ x6 - Fb[ti, 6:12]
-                    if exclude:
-                        slow_r += alpha * (Rnl[HORIZONTAL] - slow_r)
-                        Rnl[HORIZONTAL] -= slow_r
-                    if R_prev is not None:  # extrapolate from the last two steps: second order in dt
-                        Rs[:] = (Rnl - R_prev) / dt
-                    R_prev = Rnl.copy()
-                    n_out, hist_n, most = _rk4_chunk(y, ti, 1, dt, Fb, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr,
-                                                     wl.J, wl.loss, wl.mass, wl.stiff, Rnl, Rs, conv, Kt, vhist,
-                                                     hist_n, opts.output_every, step + s, out_y, out_a, n_out,
-                                                     MAX_SUBSTEPS)
-                    max_sub_used = max(max_sub_used, most)
+                z = (waves.phasors(t0 + step * dt) if waves is not None else np.zeros(0, complex)).astype(complex)
+                n_out, hist_n, most = _nl_block(
+                    y, nblk, step, step * dt, dt, Fb, nf6, Minv, self.K, model.stiffness, Bl, B2, *SP, wl.J, wl.loss,
+                    wl.mass, wl.stiff, Rnl, Rs, R_prev, nl_state, conv, Kt, vhist, hist_n, opts.output_every,
+                    out_y, out_a, MAX_SUBSTEPS, z, rot, float(opts.ramp_s), F0, exclude, alpha, slow_x, slow_r,
+                    np.empty_like(z), np.empty(6), np.empty(6), nl._counters, nl.kernel_args)
+                max_sub_used = max(max_sub_used, most)
             elif nblk:
-                n_out, hist_n, most = _rk4_chunk(y, 0, nblk, dt, Fb, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr,
+                n_out, hist_n, most = _rk4_chunk(y, 0, nblk, dt, Fb, nf6, Minv, self.K, Bl, B2, *SP,
                                                  wl.J, wl.loss, wl.mass, wl.stiff, Rnl, Rs, conv, Kt, vhist, hist_n,
                                                  opts.output_every, step, out_y, out_a, 0, MAX_SUBSTEPS)
                 max_sub_used = max(max_sub_used, most)
@@ -817,9 +888,10 @@ class TimeDomainTwin:
                 if step % opts.output_every == 0:
                     dy = np.zeros(ny)
                     # (nonlinear: the remainder of the last step is kept for this final sample)
-                    _deriv(y, Fb[0].copy(), 0, nf6, Minv, self.K, Bl, B2, Ar, Br, Cr, wl.J, wl.loss, wl.mass,
+                    _deriv(y, Fb[0].copy(), 0, nf6, Minv, self.K, Bl, B2, *SP, wl.J, wl.loss, wl.mass,
                            wl.stiff, Rnl, Rs, conv, Kt, vhist, hist_n, dt, dy)
-                    out_y[0] = y
+                    out_y[0, :12] = y[:12]
+                    out_y[0, 12:] = y[12 + nr:]
                     out_a[0] = dy[6:12]
                     n_out = 1
             if n_out:
@@ -848,7 +920,7 @@ class TimeDomainTwin:
             A = np.concatenate(keep_a)
         else:
             T = np.zeros(0)
-            Y = np.zeros((0, ny))
+            Y = np.zeros((0, 12 + 2 * nw))
             A = np.zeros((0, 6))
         info = {"steps": n_steps, "dt_s": dt, "duration_s": n_steps * dt, "wall_s": wall,
                 "real_time_factor": (n_steps * dt / wall) if wall > 0 else float("inf"),
@@ -861,7 +933,7 @@ class TimeDomainTwin:
                          "closed; its columns are effectively locked to the hull")
         if nl is not None:
             info["nonlinear_fallbacks"] = int(getattr(nl, "fallback_count", 0))
-        return SimulationResult(t=T, x=Y[:, :6], v=Y[:, 6:12], a=A, wells=Y[:, 12 + nr:12 + nr + nw],
+        return SimulationResult(t=T, x=Y[:, :6], v=Y[:, 6:12], a=A, wells=Y[:, 12:12 + nw],
                                 well_names=wl.names, model=model, waves=waves, info=info)
 
     def _check_time_step(self, dt, Minv, Bl, Ar, Br, Cr, waves, wl):
