@@ -138,10 +138,20 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
         wf = WaveField.from_spectrum(lambda w, h=hs: jonswap(w, h, DD_TP_S, DD_GAMMA), beta, seed=12,
                                      omega_min=lo, omega_max=hi, n_components=200)
         out = {}
+        runs = {}
         for label, nonlin in (("nonlinear", True), ("linear", False)):
-            r = tw12.simulate(wf, SimulationOptions(duration_s=duration_s, dt_s=0.1, nonlinear=nonlin, ramp_s=60))
+            runs[label] = tw12.simulate(wf, SimulationOptions(duration_s=duration_s, dt_s=0.1, nonlinear=nonlin,
+                                                               ramp_s=60))
+        for label, key, band_only in (("nonlinear", "nonlinear", False), ("nonlinear, wave band only", "nonlinear", True),
+                                      ("linear", "linear", False)):
+            r = runs[key]
             sel = r.t > skip
             x = np.degrees(r.x[sel, 3])
+            if band_only:  # zero-phase FFT band-pass 0.45-2 rad/s: the wave-frequency roll alone
+                X = np.fft.rfft(x - x.mean())
+                wgrid = 2 * math.pi * np.fft.rfftfreq(x.size, d=float(r.t[1] - r.t[0]))
+                X[(wgrid < 0.45) | (wgrid > 2.0)] = 0.0
+                x = np.fft.irfft(X, n=x.size)
             amps = np.sort(count_amplitudes(r.t[sel], x))
             sig = float(np.std(x))
             pe = 1.0 - np.arange(amps.size) / amps.size
@@ -169,7 +179,10 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     fig.savefig(figs / "td_dual_draft_roll_exceedance.png", dpi=120)
     plt.close(fig)
     L += ["", "A Rayleigh process has P(a > 2 sigma) = 0.135 and P(a > 3 sigma) = 0.011; departures at Hs "
-          "4.5 m and agreement at 1.5 m are the paper's Figs. 12-13 finding.", "",
+          "4.5 m and agreement at 1.5 m are the paper's Figs. 12-13 finding. The twin's full roll departs at "
+          "both sea states, because of the resonant roll below the wave band (previous section); its "
+          "wave-frequency roll alone (the 'wave band only' rows: the same record band-passed to 0.45-2 rad/s) "
+          "is the part to compare with the paper's finding.", "",
           "![exceedance](validation/td_dual_draft_roll_exceedance.png)", ""]
     # ---- decays at growing heel: the knuckle makes the period amplitude-dependent
     tw = TimeDomainTwin(base, ds)
