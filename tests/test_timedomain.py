@@ -343,3 +343,18 @@ def test_nonlinear_static_heel_follows_gz(dual):
     # at release the hull is not sunk to constant displacement; compare with the linear-heave-corrected GZ:
     # the difference is second order in the sinkage (a few mm here)
     assert abs(moment / (m.mass * g * gz[0]) - 1) < 0.03, (moment / (m.mass * g), gz[0])
+
+
+def test_mismatched_inputs_are_refused(dual):
+    from vtwin.nonlinear import NonlinearHydro
+
+    wf = _sea(2.0)
+    other = WaveField.from_spectrum(lambda w: jonswap(w, 2.0, 8.5, 3.3), math.radians(90), seed=3,
+                                    omega_min=0.1, omega_max=2.0, n_components=50)
+    nl = NonlinearHydro(dual.model, omega=other.omega, amplitude=other.amplitude, heading=other.heading)
+    with pytest.raises(TimeDomainError, match="nonlinear model was built for 50"):
+        dual.simulate(wf, SimulationOptions(duration_s=10, nonlinear=True), nonlinear_model=nl)
+    shallow = WaveField.from_spectrum(lambda w: jonswap(w, 2.0, 8.5, 3.3), math.radians(90), seed=3,
+                                      omega_min=0.1, omega_max=2.0, n_components=50, water_depth=30.0)
+    with pytest.raises(TimeDomainError, match="water depth"):
+        dual.simulate(shallow, SimulationOptions(duration_s=10))

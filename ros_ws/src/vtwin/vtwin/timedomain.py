@@ -748,9 +748,15 @@ class TimeDomainTwin:
         notes = []
         lo, hi = float(ds.omega.min()), float(ds.omega.max())
         if waves is not None and waves.n:
-            if waves.g != model.vessel.environment.gravity or (
-                    math.isfinite(waves.water_depth) != math.isfinite(model.vessel.environment.water_depth)):
-                notes.append("wave field g / water depth differ from the vessel's environment")
+            env = model.vessel.environment
+            h_w, h_v = waves.water_depth, env.water_depth
+            depth_differs = (math.isfinite(h_w) != math.isfinite(h_v)) or (
+                math.isfinite(h_v) and abs(h_w - h_v) > 1e-3 * h_v)
+            if abs(waves.g - env.gravity) > 1e-6 * env.gravity or depth_differs:
+                raise TimeDomainError(
+                    f"the wave field was made for g = {waves.g} m/s^2 and water depth {h_w} m, the vessel's "
+                    f"environment has {env.gravity} m/s^2 and {h_v} m: build the waves with the vessel's "
+                    "g and water_depth (their wavenumbers and pressures depend on them)")
             waves, kept = waves.band_limited(lo, hi)
             if kept < 0.99:
                 notes.append(f"{100 * (1 - kept):.1f} % of the wave variance lies outside the database's "
@@ -797,6 +803,15 @@ class TimeDomainTwin:
 
             if nonlinear_model is not None:
                 nl = nonlinear_model
+                om = waves.omega if waves is not None else np.zeros(0)
+                head = waves.heading if waves is not None else nl.heading
+                if (nl.omega.shape != om.shape or not np.allclose(nl.omega, om, rtol=1e-12, atol=0.0)
+                        or abs(math.remainder(nl.heading - head, 2 * math.pi)) > 1e-9):
+                    raise TimeDomainError(
+                        f"the nonlinear model was built for {nl.omega.size} wave components at {math.degrees(nl.heading):.1f} deg, "
+                        f"the run has {om.size} at {math.degrees(head):.1f} deg "
+                        "(after dropping those outside the database's frequency range): build it from the same "
+                        "waves, band-limited to the database (WaveField.band_limited)")
             else:
                 om = waves.omega if waves is not None else np.zeros(0)
                 amp = waves.amplitude if waves is not None else np.zeros(0, complex)

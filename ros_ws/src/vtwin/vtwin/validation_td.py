@@ -63,7 +63,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     m10 = _with_roll_damping(base, DD_FIG10_ADDED)
     tw10 = TimeDomainTwin(m10, ds)
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    band = (0.3, 1.3)
+    band = (0.5, 1.2)  # the wave band (the paper plots 0.5-1.1 rad/s, Fig. 7); below it S_wave -> 0
     rao_lin = compute_rao(m10, ds, headings=[beta], omega=np.linspace(band[0], band[1], 200))
     ax.plot(rao_lin.omega, np.degrees(np.abs(rao_lin.xi[0, :, 3])), "k--", label="linear, frequency domain")
     skip = 200.0
