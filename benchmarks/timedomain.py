@@ -21,7 +21,6 @@ import time
 import tracemalloc
 from pathlib import Path
 
-import numpy as np
 
 from vtwin.model import build_model, load_database
 from vtwin.spectra import jonswap
@@ -63,7 +62,7 @@ def main(argv=None):
     # ---- 1, 2: linear on wtiv
     m = build_model("wtiv")
     tw = TimeDomainTwin(m, load_database(m, build=False))
-    tw.radiation  # fit outside the timing
+    _ = tw.radiation  # fit outside the timing
     warm = sea(tw, 2.0, 8.5, 135, duration=60, method="fft")
     tw.simulate(warm, SimulationOptions(duration_s=60, dt_s=dt))
     tw.simulate(warm, SimulationOptions(duration_s=20, dt_s=dt, radiation="convolution"))
@@ -93,7 +92,7 @@ def main(argv=None):
 
     md = build_model("dual_draft")
     td = TimeDomainTwin(md, load_database(md, build=False))
-    td.radiation
+    _ = td.radiation
     wn = sea(td, 4.5, 8.5, 90, duration=dur, method="jittered", n=200)
     nl = NonlinearHydro(md, omega=wn.omega, amplitude=wn.amplitude, heading=wn.heading)
     td.simulate(wn, SimulationOptions(duration_s=30, dt_s=dt, nonlinear=True), nonlinear_model=nl)

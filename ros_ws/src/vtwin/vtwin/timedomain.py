@@ -841,14 +841,10 @@ class TimeDomainTwin:
         slow_x = np.zeros(3)
         slow_r = np.zeros(3)
         # ---- outputs
-        n_out_total = n_steps // opts.output_every + 1
         keep_t, keep_y, keep_a = [], [], []
         wall0 = time.perf_counter()
         step = 0
         t0 = waves.t0 if waves is not None else 0.0
-        F = np.zeros((0, nf6 + nw))
-        Fstart = 0
-        chunk_out_y, chunk_out_a, chunk_t = [], [], []
 
         table = {}
 
