@@ -89,6 +89,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
                                    "roll_sigma_wave_band_deg": sig_wb, "roll_sigma_below_band_deg": sig_lf,
                                    "fallbacks": r.info.get("nonlinear_fallbacks")}
         table.append((hs, pick, sig_wb, sig_lf))
+    ax.set_yscale("log")
     ax.set(xlabel="omega (rad/s)", ylabel="roll RAO sqrt(S_roll / S_wave) (deg/m)",
            title="dual_draft, beam seas, JONSWAP Tp 8.5 s (cf. 000_... Fig. 10)")
     ax.grid(alpha=0.3)
