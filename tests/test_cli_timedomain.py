@@ -49,6 +49,7 @@ def test_decay_json(capsys):
 
 @pytest.mark.parametrize("argv, msg", [
     (["simulate", "wtiv", "--duration-s", "50", "--dt-s", "2.0"], "dt_s"),
+    (["simulate", "wtiv", "--duration-s", "50", "--hs-m", "0"], "vtwin decay"),
     (["decay", "wtiv", "--dof", "heave", "--initial-deg", "3"], "--initial-m"),
     (["decay", "wtiv", "--dof", "roll", "--initial-deg", "5", "--wells", "dynamic"], "opening_area_m2"),
 ])

@@ -197,7 +197,8 @@ def _waves_from_args(args, model, ds):
         return WaveField.regular(args.regular_amplitude_m, args.regular_period_s, beta, g=env.gravity,
                                  water_depth=env.water_depth), "regular"
     if args.hs_m <= 0:
-        return None, "calm"
+        raise ValueError("--hs-m must be > 0 (a vessel at rest in calm water does not move): give a sea "
+                         "state, regular waves (--regular-amplitude-m/--regular-period-s), or use vtwin decay")
     lo, hi = float(ds.omega.min()), float(ds.omega.max())
     method = args.components_method or ("jittered" if args.nonlinear else "fft")
     wf = WaveField.from_spectrum(lambda w: jonswap(w, args.hs_m, args.tp_s, args.gamma), beta, seed=args.seed,
