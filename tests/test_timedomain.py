@@ -358,3 +358,18 @@ def test_mismatched_inputs_are_refused(dual):
                                       omega_min=0.1, omega_max=2.0, n_components=50, water_depth=30.0)
     with pytest.raises(TimeDomainError, match="water depth"):
         dual.simulate(shallow, SimulationOptions(duration_s=10))
+
+
+def test_run_generator_streams_the_same_samples_as_simulate(wtiv):
+    """A paced caller (the live node) gets the same samples chunk by chunk, computed on demand."""
+    wf = WaveField.from_spectrum(lambda w: jonswap(w, 2.0, 9.0, 3.3), math.radians(135), seed=8,
+                                 omega_min=0.1, omega_max=2.0, n_components=80)
+    opts = SimulationOptions(duration_s=120.0, dt_s=0.1, chunk_steps=256)
+    ref = wtiv.simulate(wf, opts)
+    run = wtiv.run(wf, opts)
+    first = next(run)
+    assert first["t"].size == 256 and first["t"][0] == 0.0
+    rest = list(run)
+    t = np.concatenate([first["t"]] + [c["t"] for c in rest])
+    y = np.concatenate([first["y"]] + [c["y"] for c in rest])
+    assert np.array_equal(t, ref.t) and np.array_equal(y[:, :6], ref.x)

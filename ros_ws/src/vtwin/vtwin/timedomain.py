@@ -742,6 +742,40 @@ class TimeDomainTwin:
         keep : keep the time series in the result (False: memory stays flat; use ``sink``)
         nonlinear_model : a prepared :class:`vtwin.nonlinear.NonlinearHydro` (else built here)
         """
+        run = self.run(waves, options, nonlinear_model=nonlinear_model)
+        keep_t, keep_y, keep_a = [], [], []
+        while True:
+            try:
+                chunk = next(run)
+            except StopIteration as stop:
+                info, waves_used, well_names = stop.value
+                break
+            if sink is not None:
+                sink(chunk)
+            if keep:
+                keep_t.append(chunk["t"])
+                keep_y.append(chunk["y"])
+                keep_a.append(chunk["a"])
+        nw = len(well_names)
+        if keep:
+            T = np.concatenate(keep_t)
+            Y = np.concatenate(keep_y)
+            A = np.concatenate(keep_a)
+        else:
+            T = np.zeros(0)
+            Y = np.zeros((0, 12 + 2 * nw))
+            A = np.zeros((0, 6))
+        return SimulationResult(t=T, x=Y[:, :6], v=Y[:, 6:12], a=A, wells=Y[:, 12:12 + nw],
+                                well_names=well_names, model=self.model, waves=waves_used, info=info)
+
+    def run(self, waves: WaveField | None = None, options: SimulationOptions | None = None, *,
+            nonlinear_model=None):
+        """The run as a generator of chunks (see :meth:`simulate`), for callers that pace it (a live node).
+
+        Chunks are computed when asked for; the generator's return value (``StopIteration.value``) is
+        ``(info, waves used, well names)``.  To change the sea state in a live run, start a new run with
+        ``initial_displacement``/``initial_velocity`` = the last state (the radiation memory restarts).
+        """
         opts = options or SimulationOptions()
         opts.validate()
         model, ds = self.model, self.ds
@@ -841,7 +875,6 @@ class TimeDomainTwin:
         slow_x = np.zeros(3)
         slow_r = np.zeros(3)
         # ---- outputs
-        keep_t, keep_y, keep_a = [], [], []
         wall0 = time.perf_counter()
         step = 0
         t0 = waves.t0 if waves is not None else 0.0
@@ -914,25 +947,12 @@ class TimeDomainTwin:
                     raise TimeDomainError(
                         f"the run diverged near t = {tt[0]:.1f}-{tt[-1]:.1f} s (NaN/inf states): reduce dt_s "
                         f"(now {dt} s) or check the damping, mooring and well-opening inputs")
-                if sink is not None:
-                    sink(chunk)
-                if keep:
-                    keep_t.append(chunk["t"])
-                    keep_y.append(chunk["y"])
-                    keep_a.append(chunk["a"])
                 n_done_out += n_out
+                yield chunk
             if last:
                 break
             step += nblk
         wall = time.perf_counter() - wall0
-        if keep:
-            T = np.concatenate(keep_t)
-            Y = np.concatenate(keep_y)
-            A = np.concatenate(keep_a)
-        else:
-            T = np.zeros(0)
-            Y = np.zeros((0, 12 + 2 * nw))
-            A = np.zeros((0, 6))
         info = {"steps": n_steps, "dt_s": dt, "duration_s": n_steps * dt, "wall_s": wall,
                 "real_time_factor": (n_steps * dt / wall) if wall > 0 else float("inf"),
                 "radiation": opts.radiation, "radiation_states": int(nr), "nonlinear": opts.nonlinear,
@@ -944,8 +964,7 @@ class TimeDomainTwin:
                          "closed; its columns are effectively locked to the hull")
         if nl is not None:
             info["nonlinear_fallbacks"] = int(getattr(nl, "fallback_count", 0))
-        return SimulationResult(t=T, x=Y[:, :6], v=Y[:, 6:12], a=A, wells=Y[:, 12:12 + nw],
-                                well_names=wl.names, model=model, waves=waves, info=info)
+        return info, waves, wl.names
 
     def _check_time_step(self, dt, Minv, Bl, Ar, Br, Cr, waves, wl):
         A = _linear_system(Minv, self.K, Bl, Ar, Br, Cr, self.model.free)
