@@ -16,9 +16,10 @@ def test_simulate_json_and_recording(capsys, tmp_path):
     from vessel_sim.recording import read_recording
 
     out = tmp_path / "run"
+    nc = tmp_path / "run.nc"
     d = _json(capsys, ["simulate", "wtiv", "--hs-m", "2", "--tp-s", "8.5", "--heading-deg", "135",
                        "--duration-s", "200", "--dt-s", "0.1", "--seed", "3", "--skip-s", "40",
-                       "--out", str(out), "--json"])
+                       "--out", str(out), "--result", str(nc), "--json"])
     assert d["steps"] == 2000 and d["real_time_factor"] > 0
     for k in ("heave_m", "roll_deg", "pitch_deg"):
         assert d["motions"][k]["significant"] > 0
@@ -34,6 +35,14 @@ def test_simulate_json_and_recording(capsys, tmp_path):
     tt, f, w = rec.imu["cog"]
     assert abs(np.mean(f[:, 2]) - 9.81) < 0.05  # specific force at the CoG: gravity plus a zero-mean heave acc
     assert "origin" in rec.probes
+    # the result file holds the same motions and the IMU the recording carries
+    import xarray as xr
+
+    with xr.open_dataset(nc, engine="netcdf4") as ds:
+        assert np.allclose(ds.displacement.values, pose)
+        f_file = ds.specific_force.sel(point="cog").values
+        assert set(ds.point.values) == set(rec.imu)
+    assert np.allclose(f_file, f, atol=1e-9)
     # re-running into the same directory is refused unless --overwrite
     assert main(["simulate", "wtiv", "--duration-s", "20", "--out", str(out)]) == 2
     assert "overwrite" in capsys.readouterr().err

@@ -235,8 +235,10 @@ def cmd_simulate(args):
     finally:
         if writer is not None:
             writer.close()
+    if args.result:
+        res.save(args.result)
     stats = res.statistics(skip_s=args.skip_s)
-    out = {"vessel": model.vessel.name, "trial": trial, "real_time_factor": res.info["real_time_factor"],
+    out = {"vessel": model.vessel.name, "trial": trial, "result": args.result, "real_time_factor": res.info["real_time_factor"],
            "steps": res.info["steps"], "wall_s": res.info["wall_s"], "dt_s": args.dt_s,
            "duration_s": res.info["duration_s"], "skip_s": args.skip_s,
            "motions": {k: _pick_ts(v) for k, v in stats["motions"].items()},
@@ -388,6 +390,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--skip-s", type=float, default=60.0, help="start-up left out of the statistics, s")
     p.add_argument("--out", help="write the run as a recording/1 rosbag2 (MCAP) directory")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out directory")
+    p.add_argument("--result", help="also write every time series (CoG, wells, point kinematics, IMU) to this "
+                                    "netCDF file")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_simulate)
 

@@ -47,6 +47,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -567,6 +568,43 @@ class SimulationResult:
         if self.waves is None or self.waves.n == 0:
             return np.zeros_like(self.t)
         return self.waves.elevation(self.t, x, y)
+
+    def to_dataset(self) -> xr.Dataset:
+        """Everything of the run as one xarray Dataset (SI units, attributes say which).
+
+        ``displacement``/``velocity``/``acceleration`` (time, dof) at the CoG; ``well_elevation`` (time,
+        well); per named point (point, time, axis): ``disp_earth``, ``vel_earth``, ``acc_earth``,
+        ``acc_ship``, ``specific_force`` (REP 145 IMU reading, body axes) and ``body_rates``.
+        """
+        import json
+
+        from .report import json_clean
+
+        pts = list(self.model.vessel.points)
+        coords = {"time": self.t, "dof": list(DOF_NAMES), "axis": ["x", "y", "z"], "point": pts,
+                  "well": list(self.well_names)}
+        dv = {"displacement": (("time", "dof"), self.x, "m, rad (Euler angles)"),
+              "velocity": (("time", "dof"), self.v, "m/s, rad/s"),
+              "acceleration": (("time", "dof"), self.a, "m/s^2, rad/s^2"),
+              "well_elevation": (("time", "well"), self.wells, "m, earth frame")}
+        units = {"disp_earth": "m", "vel_earth": "m/s", "acc_earth": "m/s^2", "acc_ship": "m/s^2",
+                 "specific_force": "m/s^2", "body_rates": "rad/s"}
+        kin = [self.point(p) for p in pts]
+        for k, u in units.items():
+            arr = np.stack([d[k] for d in kin]) if kin else np.zeros((0, self.t.size, 3))
+            dv[k] = (("point", "time", "axis"), arr, u)
+        ds = xr.Dataset({k: xr.Variable(dims, data, attrs={"units": u}) for k, (dims, data, u) in dv.items()},
+                        coords=coords)
+        ds.attrs.update(vessel=self.model.vessel.name, info_json=json.dumps(json_clean(self.info)),
+                        conventions="docs/conventions.md (hydro frame, REP 103 axes, going-towards headings)")
+        return ds
+
+    def save(self, path) -> Path:
+        """Write :meth:`to_dataset` to a netCDF file."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.to_dataset().to_netcdf(path, engine="netcdf4")
+        return path
 
     def statistics(self, *, skip_s: float = 0.0) -> dict:
         """Counted statistics of the 6 DOF and of the points' accelerations (like ``vtwin response``)."""
