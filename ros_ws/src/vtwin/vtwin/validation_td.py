@@ -52,6 +52,25 @@ def _spectrum(x, dt, nper=4096):
     return 2 * math.pi * f, p / (2 * math.pi)  # one-sided per rad/s
 
 
+def _fixed_body_remainder(model, ds, beta, lo, hi, *, hs=1.5, duration_s=3600.0, dt=0.5) -> dict:
+    """RMS of the nonlinear remainder with the hull held at rest, over the RMS of the linear excitation."""
+    from .nonlinear import NonlinearHydro
+    from .timedomain import _excitation_coefficients
+    from .waves import harmonic_series
+
+    wf = WaveField.from_spectrum(lambda w: jonswap(w, hs, DD_TP_S, DD_GAMMA), beta, seed=10, omega_min=lo,
+                                 omega_max=hi, n_components=200)
+    nl = NonlinearHydro(model, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
+    F0 = nl.force(np.zeros(6), np.zeros(wf.n, complex))
+    t = np.arange(0.0, duration_s, dt)
+    fk = harmonic_series(_excitation_coefficients(ds, wf, "Froude_Krylov_force"), wf.omega, t)
+    x = harmonic_series(_excitation_coefficients(ds, wf), wf.omega, t)
+    r = np.array([nl.force(np.zeros(6), wf.phasors(tt)) for tt in t]) - F0 - fk
+    ratio = np.std(r, axis=0) / np.std(x, axis=0)
+    return {"sway": float(ratio[1]), "heave": float(ratio[2]), "roll": float(ratio[3]),
+            "lever_m": float(model.cog_hydro[2])}  # CoG height above the still waterline
+
+
 def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, dict]:
     base = build_model("dual_draft")
     ds = load_database(base)
@@ -110,20 +129,26 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     L.append(f"| linear (FD) | {lin_pick['0.5']:.3f} | {lin_pick['0.75']:.3f} | {lin_pick['1']:.3f} | | |")
     for hs, p, swb, slf in table:
         L.append(f"| {hs:g} | {p['0.5']:.3f} | {p['0.75']:.3f} | {p['1']:.3f} | {swb:.3f} | {slf:.3f} |")
+    fixed = _fixed_body_remainder(base, ds, beta, lo, hi)
+    res["fig10"]["fixed_body_remainder_rms_over_linear_excitation"] = fixed
     g = {k: table[-1][1][k] / table[0][1][k] for k in table[0][1]}
     res["fig10"]["sigma_below_band_over_wave_band_4.5"] = table[-1][3] / table[-1][2]
     res["fig10"]["growth_4.5_over_1.5"] = g
     L += ["", f"RAO at Hs 4.5 m over Hs 1.5 m: {g['0.5']:.2f} at 0.5 rad/s, {g['0.75']:.2f} at 0.75, "
           f"{g['1']:.2f} at 1.0 rad/s. The paper's Fig. 10 shows the model-test RAOs growing with Hs; "
           "the figure is not digitised here, so the comparison is of the trend only.", "",
-          "Where the twin departs from the paper: besides the wave-band growth, the nonlinear Froude-Krylov "
-          "force on the sponsons (rectified: only crests reach them) has difference-frequency parts that "
-          "drive the roll resonance (0.34 rad/s, below the wave band), which the constant linear damping "
-          "barely limits (the last column). That part grows like Hs^2 or faster and leaks into the RAO "
-          "estimate at 0.5 rad/s. Likely causes of the excess over the model tests: the damping of the twin "
-          "is a constant fraction of critical, while real viscous roll damping grows with amplitude "
-          "(000_... Fig. 4, not digitised); second-order diffraction (lee-side shadowing of the incident "
-          "wave) is absent, the incident wave acting on both sponsons unreduced.", "",
+          "Where the twin departs from the paper: the nonlinear Froude-Krylov force has difference-frequency "
+          "parts that drive the roll resonance (0.34 rad/s, below the wave band), which the constant linear "
+          "damping barely limits (the last column), and which leak into the RAO estimate near 0.5 rad/s. "
+          f"With the hull held at rest (Hs 1.5 m, 1 h) the nonlinear remainder R = F_p - F_p(calm) - F_FK "
+          f"has an RMS of {fixed['roll']:.0%} of the linear roll excitation's in roll, {fixed['sway']:.1%} in "
+          f"sway and {fixed['heave']:.2%} in heave: a second-order sway force at the waterline, acting "
+          f"{fixed['lever_m']:.1f} m below the CoG, against a first-order roll moment that is itself a small "
+          "difference of Froude-Krylov and diffraction. At Hs 3-4.5 m the sponsons' rectified uplift (only "
+          "crests reach them) adds to it. Likely causes of the excess over the model tests: second-order "
+          "diffraction (lee-side shadowing) is absent, the incident wave acting on both sides unreduced, and "
+          "the twin's damping is a constant fraction of critical while real viscous roll damping grows with "
+          "amplitude (000_... Fig. 4, not digitised).", "",
           "![roll RAO vs Hs](validation/td_dual_draft_roll_rao_vs_hs.png)", ""]
     # ---- Figs. 12-13: exceedance, 1.8 % added damping
     m12 = _with_roll_damping(base, DD_FIG12_ADDED)
