@@ -175,6 +175,8 @@ def test_point_kinematics_rest_and_finite_differences(wtiv):
     dv = np.gradient(k["disp_earth"], t, axis=0, edge_order=2)
     da = np.gradient(dv, t, axis=0, edge_order=2)
     inner = slice(20, -20)
+    # second-order central differences at 0.1 s of motions up to 0.5 rad/s: truncation (w dt)^2 / 6 ~ 4e-4
+    # per differentiation, and the inputs v, a are themselves differenced (hence 2e-3 and, twice, 2e-2)
     assert np.max(np.abs(dv[inner] - k["vel_earth"][inner])) < 2e-3 * np.max(np.abs(k["vel_earth"]))
     assert np.max(np.abs(da[inner] - k["acc_earth"][inner])) < 2e-2 * np.max(np.abs(k["acc_earth"]))
     rest = point_kinematics(m, r, np.zeros((1, 6)), np.zeros((1, 6)), np.zeros((1, 6)))
@@ -329,19 +331,17 @@ def test_nonlinear_time_step_convergence(dual):
 
 
 def test_nonlinear_static_heel_follows_gz(dual):
-    """A heel held by a steady external moment: the nonlinear twin settles where its righting
-    moment m g GZ(phi) balances it, GZ from the hydrostatics module (mesh sizes differ: 3 %)."""
+    """Released from a static heel of 8 deg, the nonlinear twin's restoring moment at the first sample
+    (no velocity yet: no memory, no damping) is m g GZ(8 deg) of the hydrostatics module.  3 %: the hull
+    is released at its upright draft, not sunk to constant displacement (GZ's sinkage, a few mm here,
+    changes the moment at second order), and the meshes differ (3 m vs 1.5 m panels)."""
     m = dual.model
     heel, gz, _, _ = m.hydrostatic_model.gz_curve([8.0])
-    # release from the GZ-curve heel with the matching sinkage: a free decay around upright whose first
-    # quarter-period restoring acceleration is I phi_dd = -m g GZ (checked via the output acceleration)
     res = dual.simulate(None, SimulationOptions(duration_s=1.0, dt_s=0.05, nonlinear=True, viscous=False,
                                                 initial_displacement=(0, 0, 0, math.radians(8.0), 0, 0)))
     M, _ = dual.mass_matrices("state_space")
     g = m.vessel.environment.gravity
     moment = -(M[3] @ res.a[0])  # restoring moment at release (no velocity yet: no memory, no damping)
-    # at release the hull is not sunk to constant displacement; compare with the linear-heave-corrected GZ:
-    # the difference is second order in the sinkage (a few mm here)
     assert abs(moment / (m.mass * g * gz[0]) - 1) < 0.03, (moment / (m.mass * g), gz[0])
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vtwin.timedomain import point_kinematics
+from vtwin.timedomain import point_kinematics, wave_ramp
 
 from .recording import RecordingWriter
 
@@ -33,21 +33,19 @@ def recording_sink(path, model, waves, trial: dict, *, probes: dict | None = Non
         y = chunk["y"]
         x, v, a = y[:, :6], y[:, 6:12], chunk["a"]
         imu = {}
-        rates = None
         for n in names:
             k = point_kinematics(model, model.vessel.points[n], x, v, a)
             imu[n] = (k["specific_force"], k["body_rates"])
-            rates = k["body_rates"]
-        if rates is None:
-            rates = point_kinematics(model, model.vessel.loading.cog, x, v, a)["body_rates"]
+        # body rates are the same at every point of a rigid hull
+        rates = next(iter(imu.values()))[1] if imu else point_kinematics(
+            model, model.vessel.loading.cog, x, v, a)["body_rates"]
         twist = np.hstack([v[:, :3], rates])
         pr = {}
         for n, (px, py) in probes.items():
-            eta = waves.elevation(t, px, py) if waves is not None else np.zeros_like(t)
-            if ramp_s > 0:
-                r = np.clip((t - (waves.t0 if waves is not None else 0.0)) / ramp_s, 0.0, 1.0)
-                eta = eta * (0.5 - 0.5 * np.cos(np.pi * r))
-            pr[n] = eta
+            if waves is None:
+                pr[n] = np.zeros_like(t)
+            else:
+                pr[n] = waves.elevation(t, px, py) * wave_ramp(t - waves.t0, ramp_s)
         writer.write_chunk(t, pose6=x, twist6=twist, imu=imu, probes=pr)
 
     return writer, sink

@@ -34,15 +34,18 @@ _MIRROR = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])  # y -> -y reflection of t
 
 
 # ----------------------------------------------------------------------------- database access
-def excitation_at(ds: xr.Dataset, heading: float) -> np.ndarray:
+def excitation_at(ds: xr.Dataset, heading: float, var: str = "excitation_force") -> np.ndarray:
     """Excitation X(omega, dof) for a wave direction (rad, going-towards, any angle).
+
+    ``var`` picks the part: ``excitation_force`` (default), ``Froude_Krylov_force`` or
+    ``diffraction_force``.
 
     Directions the database lacks are interpolated linearly (complex) between
     its nearest directions; directions in (pi, 2 pi) use port-starboard mirror
     symmetry of the hull when the database covers only [0, pi].
     """
     dirs = np.asarray(ds.wave_direction.values, float)
-    X = np.asarray(ds.excitation_force.values)  # (omega, dir, dof)
+    X = np.asarray(ds[var].values)  # (omega, dir, dof)
     b = float(np.mod(heading, 2 * np.pi))
     mirror = False
     if dirs.max() <= np.pi + 1e-9 and b > np.pi + 1e-9:
@@ -108,6 +111,17 @@ def roll_damping_fractions(model: VesselModel, ds: xr.Dataset) -> dict:
     return {"radiation_fraction_critical": b_rad / b_cr, "viscous_fraction_critical": visc,
             "total_fraction_critical": b_rad / b_cr + visc, "critical_N_m_s_rad": b_cr,
             "natural_frequency_rad_s": w}
+
+
+def linear_viscous_damping(model: VesselModel, ds: xr.Dataset) -> np.ndarray:
+    """(6,) diagonal viscous damping of the vessel file's fractions of critical (``000_...`` Eq. 5),
+    N s/m or N m s/rad; zero for held DOFs."""
+    b = np.zeros(6)
+    for name, frac in model.vessel.damping.linear_fraction_critical.items():
+        i = DOF_NAMES.index(name)
+        if model.free[i] and frac > 0:
+            b[i] = frac * critical_damping(model, ds, i)
+    return b
 
 
 # ----------------------------------------------------------------------------- RAO solve
@@ -226,11 +240,7 @@ def compute_rao(model: VesselModel, ds: xr.Dataset, *, headings, omega=None,
     Xs = [excitation_at(ds_i, b) for b in headings]
     v = model.vessel
     notes = []
-    base = np.zeros((6, 6))
-    for name, frac in v.damping.linear_fraction_critical.items():
-        i = DOF_NAMES.index(name)
-        if model.free[i] and frac > 0:
-            base[i, i] = frac * critical_damping(model, ds, i)
+    base = np.diag(linear_viscous_damping(model, ds))
     quad = {DOF_NAMES.index(k): b2 for k, b2 in v.damping.quadratic.items() if b2 > 0}
     Bv = np.broadcast_to(base, (len(omega), 6, 6)).copy()
     needs_iter = bool(quad) or viscous_model == "eq7"

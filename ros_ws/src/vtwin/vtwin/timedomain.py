@@ -67,8 +67,17 @@ except ImportError:  # pragma: no cover
         return (lambda f: f) if not a or not callable(a[0]) else a[0]
 
 
-HORIZONTAL = np.array([0, 1, 5])  # surge, sway, yaw
 MAX_SUBSTEPS = 2000  # per step, for the stiff orifice flow of nearly closed wells
+
+def wave_ramp(t_since_start, ramp_s: float):
+    """Cosine ramp-in factor of the wave forcing, 0 at the start, 1 after ``ramp_s`` seconds
+    (``ramp_s`` = 0: no ramp).  Apply it to recorded wave elevations too, so that a recording's
+    waves are the ones that drove the run."""
+    if ramp_s <= 0:
+        return np.ones_like(np.asarray(t_since_start, float))
+    q = np.clip(np.asarray(t_since_start, float) / ramp_s, 0.0, 1.0)
+    return 0.5 - 0.5 * np.cos(np.pi * q)
+
 
 # ----------------------------------------------------------------------------- options
 @dataclass(frozen=True)
@@ -109,8 +118,6 @@ class SimulationOptions:
     ramp_s: float = 0.0
     output_every: int = 1
     chunk_steps: int = 8192
-    radiation_max_order: int = 10
-    radiation_tol: float = 0.02
     slow_drift: str = "exclude"
     slow_drift_tau_s: float = 20.0
 
@@ -155,18 +162,14 @@ def _mass_and_added(model: VesselModel, ds: xr.Dataset) -> np.ndarray:
 
 
 def _viscous(model: VesselModel, ds: xr.Dataset, opts: SimulationOptions, waves: WaveField | None):
-    from .response import critical_damping
+    from .response import linear_viscous_damping
 
     v = model.vessel
-    Bl = np.zeros(6)
     B2 = np.zeros(6)
     notes = []
     if not opts.viscous:
-        return Bl, B2, notes
-    for name, frac in v.damping.linear_fraction_critical.items():
-        i = DOF_NAMES.index(name)
-        if model.free[i] and frac > 0:
-            Bl[i] = frac * critical_damping(model, ds, i)
+        return np.zeros(6), B2, notes
+    Bl = linear_viscous_damping(model, ds)
     for name, b2 in v.damping.quadratic.items():
         i = DOF_NAMES.index(name)
         if model.free[i]:
@@ -245,7 +248,7 @@ def _wells(model: VesselModel, waves: WaveField | None, opts: SimulationOptions)
 
 
 def _excitation_coefficients(ds: xr.Dataset, waves: WaveField, var: str = "excitation_force") -> np.ndarray:
-    """(n_c, 6) complex A_i X(omega_i, beta)."""
+    """(n_c, 6) complex A_i X(omega_i, beta) of the database variable ``var``."""
     from .response import excitation_at
 
     if waves.n == 0:
@@ -253,13 +256,7 @@ def _excitation_coefficients(ds: xr.Dataset, waves: WaveField, var: str = "excit
     if var not in ds:
         raise TimeDomainError(f"the hydrodynamic database has no {var}: nonlinear Froude-Krylov needs the "
                               "Froude-Krylov/diffraction split (rebuild it with vtwin hydro)")
-    sub = ds[[var]].rename({var: "excitation_force"})
-    sub = sub.assign(added_mass=ds.added_mass, radiation_damping=ds.radiation_damping,
-                     added_mass_inf=ds.added_mass_inf)
-    sub.attrs = dict(ds.attrs)
-    di = hydrodb.interpolate(sub, waves.omega)
-    X = excitation_at(di, waves.heading)
-    return waves.amplitude[:, None] * X
+    return waves.amplitude[:, None] * excitation_at(hydrodb.interpolate(ds, waves.omega), waves.heading, var)
 
 
 def _linear_system(Mi, K, Bl, Ar, Br, Cr, free):
@@ -319,13 +316,11 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
         c2 = frac  # stage offset in half steps: 0, 1 or 2
         for i in range(6):
             s = 0.0
-            for m in range(n, -1, -1):
+            for m in range(n, -1 if n > 0 else 0, -1):  # no history interval before the first step
                 lag = 2 * (n - m) + c2
                 if lag >= nl:
                     break
                 w = 0.5 if (m == 0 or m == n) else 1.0
-                if n == 0:
-                    w = 0.0  # no history interval yet
                 for j in range(6):
                     s += w * dt * Kt[lag, i, j] * vhist[m, j]
             if c2 > 0:
@@ -700,6 +695,19 @@ def point_kinematics(model: VesselModel, r_body, x, v, a) -> dict:
 
 
 # ----------------------------------------------------------------------------- the twin
+_FIT_CACHE: dict = {}  # radiation fits by database content: twins of one database share one fit
+
+
+def _fit_key(ds: xr.Dataset, free: np.ndarray, args: dict) -> str:
+    """Hash of what a radiation fit depends on (the fit takes seconds; its inputs hash in microseconds)."""
+    import hashlib
+
+    h = hashlib.sha1()
+    for name in ("omega", "added_mass", "radiation_damping", "added_mass_inf"):
+        h.update(np.ascontiguousarray(ds[name].values, dtype=float).tobytes())
+    h.update(np.asarray(free, bool).tobytes())
+    h.update(repr(sorted(args.items())).encode())
+    return h.hexdigest()
 class TimeDomainTwin:
     """A vessel set up for time-domain runs (radiation fit, matrices, wells, nonlinear model).
 
@@ -745,9 +753,13 @@ class TimeDomainTwin:
         if self._radiation is None:
             from .radiation import fit_radiation
 
-            t0 = time.perf_counter()
-            self._radiation = fit_radiation(self.ds, free=self.model.free, **self._rad_args)
-            LOG.info("radiation fit: %d states in %.1f s", self._radiation.Ar.shape[0], time.perf_counter() - t0)
+            key = _fit_key(self.ds, self.model.free, self._rad_args)
+            if key not in _FIT_CACHE:
+                t0 = time.perf_counter()
+                _FIT_CACHE[key] = fit_radiation(self.ds, free=self.model.free, **self._rad_args)
+                LOG.info("radiation fit: %d states in %.1f s", _FIT_CACHE[key].Ar.shape[0],
+                         time.perf_counter() - t0)
+            self._radiation = _FIT_CACHE[key]
         return self._radiation
 
     def _kernel_table(self, dt: float, t_max: float | None = None) -> np.ndarray:
@@ -852,7 +864,7 @@ class TimeDomainTwin:
             Kt = np.zeros((1, 6, 6))
         wl = _wells(model, waves, opts)
         nw = len(wl.names)
-        M, Minv = self.mass_matrices(opts.radiation)
+        _, Minv = self.mass_matrices(opts.radiation)
         self._check_time_step(dt, Minv, Bl, Ar, Br, Cr, waves, wl)
         SP = _sparse_state_space(Ar, Br, Cr)
         # ---- forcing at half steps
@@ -927,7 +939,7 @@ class TimeDomainTwin:
             per chunk (memory flat with duration)."""
             if waves is None:
                 return np.zeros((k_to - k_from, nf6 + nw))
-            tt = t0 + 0.5 * dt * np.arange(k_from, k_to)
+            tt = t0 + 0.5 * dt * np.arange(k_from, k_to)  # (also for the ramp)
             if waves.uniform:
                 if "all" not in table:
                     table["all"] = harmonic_series(coef, waves.omega, t0 + 0.5 * dt * np.arange(n_half) - waves.t0,
@@ -936,8 +948,7 @@ class TimeDomainTwin:
             else:
                 Fk = harmonic_series(coef, waves.omega, tt - waves.t0)
             if opts.ramp_s > 0:
-                ramp = np.clip((tt - t0) / opts.ramp_s, 0.0, 1.0)
-                Fk *= (0.5 - 0.5 * np.cos(np.pi * ramp))[:, None]
+                Fk *= wave_ramp(tt - t0, opts.ramp_s)[:, None]
             return Fk
 
         block = max(opts.chunk_steps, 1)
@@ -1062,6 +1073,6 @@ def decay_test(twin: TimeDomainTwin, dof: str, initial: float, *, nonlinear: boo
                              initial_displacement=tuple(x0), radiation=radiation, viscous=viscous)
     res = twin.simulate(None, opts)
     C = twin.K[i, i]
-    inertia = twin.M[i, i]
+    inertia = twin.mass_matrices(radiation)[0][i, i]
     ana = analyse_decay(res.t, res.x[:, i], mean=0.0, inertia=inertia, stiffness=C)
     return res, ana

@@ -22,7 +22,8 @@ import numpy as np
 
 from .model import build_model, load_database
 from .report import _plt, json_clean
-from .response import compute_rao, natural_periods, roll_damping_fractions
+from .validation import WTIV_TABLE6_DAMPING, WTIV_TABLE6_ROLL_PERIOD_S, _with_damping
+from .response import compute_rao, natural_frequency, natural_periods, roll_damping_fractions
 from .spectra import jonswap
 from .statistics import count_amplitudes, rayleigh_exceedance
 from .timedomain import SimulationOptions, TimeDomainTwin, decay_test
@@ -36,13 +37,6 @@ DD_FIG12_ADDED = 0.018  # extremes of the time-domain runs: 1.8 % (Fig. 11-13 te
 # 001_d0cec220d5bc6832.txt, Table 7 (CFD, full scale)
 WTIV_TABLE7 = {"Case_0": {"legs": "retracted", "vcg_m": 20.1, "mu": 0.049, "period_s": 17.630},
                "Case_5": {"legs": "lowered 5 m", "vcg_m": 19.2, "mu": 0.033, "period_s": 18.789}}
-
-
-def _with_roll_damping(model, fraction):
-    v = model.vessel
-    lin = dict(v.damping.linear_fraction_critical)
-    lin["roll"] = fraction
-    return replace(model, vessel=v.with_changes(damping=replace(v.damping, linear_fraction_critical=lin)))
 
 
 def _spectrum(x, dt, nper=4096):
@@ -79,7 +73,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     res = {"fig10": {}, "fig12_13": {}, "decay": {}}
     plt = _plt()
     # ---- Fig. 10: RAO from spectra, nonlinear, 0.18 % added damping
-    m10 = _with_roll_damping(base, DD_FIG10_ADDED)
+    m10 = _with_damping(base, DD_FIG10_ADDED)
     tw10 = TimeDomainTwin(m10, ds)
     fig, ax = plt.subplots(figsize=(7, 4.2))
     band = (0.5, 1.2)  # the wave band (the paper plots 0.5-1.1 rad/s, Fig. 7); below it S_wave -> 0
@@ -130,6 +124,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     for hs, p, swb, slf in table:
         L.append(f"| {hs:g} | {p['0.5']:.3f} | {p['0.75']:.3f} | {p['1']:.3f} | {swb:.3f} | {slf:.3f} |")
     fixed = _fixed_body_remainder(base, ds, beta, lo, hi)
+    w_roll = natural_frequency(base, ds, 3)
     res["fig10"]["fixed_body_remainder_rms_over_linear_excitation"] = fixed
     g = {k: table[-1][1][k] / table[0][1][k] for k in table[0][1]}
     res["fig10"]["sigma_below_band_over_wave_band_4.5"] = table[-1][3] / table[-1][2]
@@ -138,7 +133,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
           f"{g['1']:.2f} at 1.0 rad/s. The paper's Fig. 10 shows the model-test RAOs growing with Hs; "
           "the figure is not digitised here, so the comparison is of the trend only.", "",
           "Where the twin departs from the paper: the nonlinear Froude-Krylov force has difference-frequency "
-          "parts that drive the roll resonance (0.34 rad/s, below the wave band), which the constant linear "
+          f"parts that drive the roll resonance ({w_roll:.2f} rad/s, below the wave band), which the constant linear "
           "damping barely limits (the last column), and which leak into the RAO estimate near 0.5 rad/s. "
           f"With the hull held at rest (Hs 1.5 m, 1 h) the nonlinear remainder R = F_p - F_p(calm) - F_FK "
           f"has an RMS of {fixed['roll']:.0%} of the linear roll excitation's in roll, {fixed['sway']:.1%} in "
@@ -151,7 +146,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
           "amplitude (000_... Fig. 4, not digitised).", "",
           "![roll RAO vs Hs](validation/td_dual_draft_roll_rao_vs_hs.png)", ""]
     # ---- Figs. 12-13: exceedance, 1.8 % added damping
-    m12 = _with_roll_damping(base, DD_FIG12_ADDED)
+    m12 = _with_damping(base, DD_FIG12_ADDED)
     tw12 = TimeDomainTwin(m12, ds)
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     L += ["### Roll amplitude exceedance against Rayleigh", "",
@@ -204,7 +199,8 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     fig.tight_layout()
     fig.savefig(figs / "td_dual_draft_roll_exceedance.png", dpi=120)
     plt.close(fig)
-    L += ["", "A Rayleigh process has P(a > 2 sigma) = 0.135 and P(a > 3 sigma) = 0.011; departures at Hs "
+    L += ["", f"A Rayleigh process has P(a > 2 sigma) = {float(rayleigh_exceedance(2.0, 1.0)):.3f} and P(a > 3 sigma) = "
+          f"{float(rayleigh_exceedance(3.0, 1.0)):.3f}; departures at Hs "
           "4.5 m and agreement at 1.5 m are the paper's Figs. 12-13 finding. The twin's full roll departs at "
           "both sea states, because of the resonant roll below the wave band (previous section); its "
           "wave-frequency roll alone (the 'wave band only' rows: the same record band-passed to 0.45-2 rad/s) "
@@ -232,8 +228,7 @@ def _wtiv_wells(figs: Path, *, quick: bool) -> tuple[list, dict]:
     # legs lowered (Case_5): wells open; its viscous damping = Table 7's Case_5 mu less the radiation part
     zeta5 = WTIV_TABLE7["Case_5"]["mu"] / math.sqrt(1 + WTIV_TABLE7["Case_5"]["mu"] ** 2)
     visc5 = max(zeta5 - fr["radiation_fraction_critical"], 0.0)
-    m5 = replace(base, vessel=base.vessel.with_changes(damping=replace(
-        base.vessel.damping, linear_fraction_critical={**base.vessel.damping.linear_fraction_critical, "roll": visc5})))
+    m5 = _with_damping(base, visc5)
     phi0 = math.radians(5.0)
     _, open_ = decay_test(TimeDomainTwin(m5, ds), "roll", phi0, n_periods=8)
     rows = [("open (legs lowered)", None, open_)]
@@ -260,7 +255,8 @@ def _wtiv_wells(figs: Path, *, quick: bool) -> tuple[list, dict]:
     c0, c5 = WTIV_TABLE7["Case_0"], WTIV_TABLE7["Case_5"]
     L += ["", f"Paper, Table 7 (CFD): Case_0 (legs retracted) mu {c0['mu']}, T {c0['period_s']} s; Case_5 (legs "
           f"lowered 5 m) mu {c5['mu']}, T {c5['period_s']} s: mu x{c0['mu'] / c5['mu']:.2f}, period "
-          f"x{c0['period_s'] / c5['period_s']:.3f}, although Case_0's VCG is 0.9 m higher.", "",
+          f"x{c0['period_s'] / c5['period_s']:.3f}, although Case_0's VCG is "
+          f"{c0['vcg_m'] - c5['vcg_m']:.1f} m higher.", "",
           "What the model says: a restricted opening makes the column lag the sea; the orifice dissipates "
           "energy (damping peaks at an intermediate opening) and the column, partly carried by the hull, "
           "adds its waterplane stiffness rho g A_w y_w^2 to roll, which *shortens* the period. Added inertia "
@@ -293,8 +289,10 @@ def _wtiv_wells(figs: Path, *, quick: bool) -> tuple[list, dict]:
         _, a = decay_test(tw, dof, x0, n_periods=8)
         res["table6"][dof] = {"period_s": a.period_s, "mu": a.log_decrement_mu}
         L.append(f"| {dof} | {unit} | {a.period_s:.2f} | {a.log_decrement_mu:.4f} |")
-    L += ["", "Table 6 (model test, full scale): roll period 16.98 s, mu 0.0504. The 15 % shorter period is "
-          "the hull/GM difference of the frequency-domain validation (docs/validation.md).", ""]
+    t6 = res["table6"]["roll"]
+    L += ["", f"Table 6 (model test, full scale): roll period {WTIV_TABLE6_ROLL_PERIOD_S} s, mu {WTIV_TABLE6_DAMPING}. "
+          f"The twin's roll period differs by {100 * (t6['period_s'] / WTIV_TABLE6_ROLL_PERIOD_S - 1):+.1f} %: the "
+          "hull/GM difference of the frequency-domain validation (docs/validation.md).", ""]
     return L, res
 
 

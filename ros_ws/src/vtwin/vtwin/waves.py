@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -66,9 +67,9 @@ class WaveField:
     info: dict = field(default_factory=dict)
 
     # ------------------------------------------------------------------ basic properties
-    @property
+    @cached_property
     def k(self) -> np.ndarray:
-        """Wavenumbers, rad/m."""
+        """Wavenumbers, rad/m (computed once: finite depth solves the dispersion relation)."""
         return wavenumber(self.omega, self.g, self.water_depth)
 
     @property
