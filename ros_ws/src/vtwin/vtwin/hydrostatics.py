@@ -32,33 +32,45 @@ from .vessel import Vessel
 # ----------------------------------------------------------------------------- clipping
 def clip_below(tri: np.ndarray, z0: float = 0.0) -> np.ndarray:
     """Part of triangles (k, 3, 3) below the plane z = z0, as triangles (same winding)."""
-    d = tri[:, :, 2] - z0
+    return clip_wet(tri, tri[:, :, 2] - z0)[0]
+
+
+def clip_wet(tri: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Parts of triangles (k, 3, 3) where the vertex distances d (k, 3) are <= 0, linear along the
+    edges (a plane, or a free surface taken linear over each triangle), same winding.
+
+    Returns (sub-triangles, index of each one's parent triangle).
+    """
     below = d <= 0.0
     nb = below.sum(axis=1)
+    idx = np.arange(len(tri))
     keep = [tri[nb == 3]]
+    par = [idx[nb == 3]]
     # one vertex below: one triangle; two below: a quad split in two
     for count in (1, 2):
-        sel = tri[nb == count]
-        if not len(sel):
+        sel = nb == count
+        if not sel.any():
             continue
-        ds = d[nb == count]
-        bs = below[nb == count]
+        t = tri[sel]
+        ds = d[sel]
         # rotate vertices so that the "odd one out" is vertex 0
-        odd = bs if count == 1 else ~bs
+        odd = below[sel] if count == 1 else ~below[sel]
         k0 = np.argmax(odd, axis=1)
-        idx = (k0[:, None] + np.arange(3)[None, :]) % 3
-        p = np.take_along_axis(sel, idx[:, :, None], axis=1)
-        dd = np.take_along_axis(ds, idx, axis=1)
+        rot = (k0[:, None] + np.arange(3)[None, :]) % 3
+        p = np.take_along_axis(t, rot[:, :, None], axis=1)
+        dd = np.take_along_axis(ds, rot, axis=1)
         t1 = dd[:, 0] / (dd[:, 0] - dd[:, 1])
         t2 = dd[:, 0] / (dd[:, 0] - dd[:, 2])
         q1 = p[:, 0] + t1[:, None] * (p[:, 1] - p[:, 0])
         q2 = p[:, 0] + t2[:, None] * (p[:, 2] - p[:, 0])
         if count == 1:  # vertex 0 below
             keep.append(np.stack([p[:, 0], q1, q2], axis=1))
+            par.append(idx[sel])
         else:  # vertex 0 above: quad q1, p1, p2, q2
             keep.append(np.stack([q1, p[:, 1], p[:, 2]], axis=1))
             keep.append(np.stack([q1, p[:, 2], q2], axis=1))
-    return np.concatenate(keep) if keep else np.zeros((0, 3, 3))
+            par.extend([idx[sel], idx[sel]])
+    return np.concatenate(keep), np.concatenate(par)
 
 
 # ----------------------------------------------------------------------------- integrals

@@ -102,6 +102,7 @@ import math
 import numpy as np
 
 from .hydrodb import wavenumber
+from .hydrostatics import clip_wet
 
 try:
     from numba import njit
@@ -639,38 +640,6 @@ def _indexed_triangles(mesh):
     return tri[area2 > 1e-14]
 
 
-def _clip_wet(tri: np.ndarray, d: np.ndarray):
-    """Wet parts (d <= 0, linear along the edges) of triangles (k, 3, 3); returns (sub, parent index)."""
-    below = d <= 0.0
-    nb = below.sum(axis=1)
-    idx = np.arange(len(tri))
-    keep = [tri[nb == 3]]
-    par = [idx[nb == 3]]
-    for count in (1, 2):
-        sel = nb == count
-        if not sel.any():
-            continue
-        t = tri[sel]
-        ds = d[sel]
-        odd = below[sel] if count == 1 else ~below[sel]
-        k0 = np.argmax(odd, axis=1)
-        rot = (k0[:, None] + np.arange(3)[None, :]) % 3
-        p = np.take_along_axis(t, rot[:, :, None], axis=1)
-        dd = np.take_along_axis(ds, rot, axis=1)
-        t1 = dd[:, 0] / (dd[:, 0] - dd[:, 1])
-        t2 = dd[:, 0] / (dd[:, 0] - dd[:, 2])
-        q1 = p[:, 0] + t1[:, None] * (p[:, 1] - p[:, 0])
-        q2 = p[:, 0] + t2[:, None] * (p[:, 2] - p[:, 0])
-        if count == 1:
-            keep.append(np.stack([p[:, 0], q1, q2], axis=1))
-            par.append(idx[sel])
-        else:
-            keep.append(np.stack([q1, p[:, 1], p[:, 2]], axis=1))
-            keep.append(np.stack([q1, p[:, 2], q2], axis=1))
-            par.extend([idx[sel], idx[sel]])
-    return np.concatenate(keep), np.concatenate(par)
-
-
 def _depth_factor_np(k, z, depth):
     k = np.asarray(k, float)
     z = np.asarray(z, float)
@@ -991,7 +960,7 @@ class NonlinearHydro:
         eta_v, _ = self._exact_field(verts, z, chunk, need_p=False)
         tri = verts[self._t_index]
         d = (verts[:, 2] - eta_v)[self._t_index]
-        sub, par = _clip_wet(tri, d)
+        sub, par = clip_wet(tri, d)
         if not len(sub):
             return np.zeros(6)
         a, b, c = sub[:, 0], sub[:, 1], sub[:, 2]
