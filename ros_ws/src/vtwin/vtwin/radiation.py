@@ -1043,6 +1043,16 @@ def fit_radiation(ds, *, free=None, max_order: int = 10, tol: float = 0.02, pair
 
 
 # ----------------------------------------------------------------------------- convolution reference
+def kernel_length(K: np.ndarray, *, cutoff: float = 1e-3) -> int:
+    """Samples of a tabulated kernel K (n_t, 6, 6) to keep: up to one past the last time any
+    |K_ij| >= cutoff sqrt(max|K_ii| max|K_jj|) (the default truncation of the convolution)."""
+    kmax = np.max(np.abs(K), axis=0)
+    scale = np.sqrt(np.outer(np.diag(kmax), np.diag(kmax)))
+    above = np.abs(K) >= cutoff * np.where(scale > 0, scale, np.inf)[None]
+    rows = np.flatnonzero(above.any(axis=(1, 2)))
+    return min(int(rows[-1]) + 2 if rows.size else 1, K.shape[0])
+
+
 class ConvolutionRadiation:
     """Reference radiation memory: trapezoidal convolution of the velocity history with K.
 
@@ -1086,12 +1096,7 @@ class ConvolutionRadiation:
         K[:, ~self.free, :] = 0.0
         K[:, :, ~self.free] = 0.0
         if t_max is None:
-            kmax = np.max(np.abs(K), axis=0)
-            scale = np.sqrt(np.outer(np.diag(kmax), np.diag(kmax)))
-            above = np.abs(K) >= cutoff * np.where(scale > 0, scale, np.inf)[None]
-            rows = np.flatnonzero(above.any(axis=(1, 2)))
-            n_lag = int(rows[-1]) + 2 if rows.size else 1
-            K = K[:min(n_lag, t.size)]
+            K = K[:kernel_length(K, cutoff=cutoff)]
         self.kernel = K  # (n_lag, 6, 6)
         self.n_lag = K.shape[0]
         self.t_max = (self.n_lag - 1) * self.dt

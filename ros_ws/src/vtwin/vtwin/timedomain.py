@@ -762,21 +762,21 @@ class TimeDomainTwin:
             self._radiation = _FIT_CACHE[key]
         return self._radiation
 
-    def _kernel_table(self, dt: float, t_max: float | None = None) -> np.ndarray:
-        """K(m dt/2) for the convolution reference, (n_lag, 6, 6) [force i, motion j]."""
-        key = (dt, t_max)
-        if key not in self._kernel_cache:
-            from .radiation import retardation_kernel
+    def _kernel_table(self, dt: float) -> np.ndarray:
+        """K(m dt/2) for the convolution reference, (n_lag, 6, 6) [force i, motion j], truncated where
+        every |K_ij| has fallen below 1e-3 of its scale (``vtwin.radiation.kernel_length``, the rule of
+        ``ConvolutionRadiation``), at most 120 s."""
+        if dt not in self._kernel_cache:
+            from .radiation import kernel_length, retardation_kernel
 
-            t_max = t_max or 120.0
-            tt = np.arange(0.0, t_max + 1e-9, dt / 2)
+            tt = np.arange(0.0, 120.0 + 1e-9, dt / 2)
             B = np.swapaxes(np.asarray(self.ds.radiation_damping.values, float), 1, 2)
             Kt = np.asarray(retardation_kernel(self.ds.omega.values, B, tt), float)
             free = self.model.free
             Kt[:, ~free, :] = 0.0
             Kt[:, :, ~free] = 0.0
-            self._kernel_cache[key] = Kt
-        return self._kernel_cache[key]
+            self._kernel_cache[dt] = Kt[:kernel_length(Kt)]
+        return self._kernel_cache[dt]
 
     # -------------------------------------------------------------- run
     def simulate(self, waves: WaveField | None = None, options: SimulationOptions | None = None, *,
