@@ -57,7 +57,7 @@ def test_state_space_matches_direct_convolution(wtiv):
     """State space vs direct convolution: RMS of the difference over the RMS response.
 
     The issue asks for 1 %; measured (wtiv, this sea): 0.4-0.8 % for sway, heave, yaw and about
-    1.05 % roll, 1.25 % pitch, 1.1 % surge.  The state-space fit is only required to match
+    1.00 % roll, 1.13 % pitch, 1.12 % surge (kernel truncated at 34.8 s).  The state-space fit is only required to match
     Khat within tol = 2 % per pair (and estimates its own A_inf), the convolution extends B
     beyond the database's 2 rad/s with a w^-3 tail: both are 0.2-1.2 % from the frequency-domain
     RAO (test above).  Tolerance 1.5 %: the fit tolerance's order, with margin."""
