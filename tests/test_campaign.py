@@ -351,5 +351,5 @@ def test_truth_database_reuses_or_moves_the_twins():
     doc2 = yaml.safe_load(twin.text)
     doc2["loading"]["draft_m"] = 6.0
     del doc2["loading"]["displacement_t"]
-    with pytest.raises(CampaignError, match="does not run BEM"):
+    with pytest.raises(CampaignError, match="moves more than the CoG"):
         truth_database(tm, ds, build_model(parse_vessel(doc2, source="t", text="t")))

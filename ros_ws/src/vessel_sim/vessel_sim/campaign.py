@@ -52,9 +52,10 @@ from typing import Callable
 import numpy as np
 import yaml
 
-from vtwin import DOF_NAMES, hydrodb
+from vtwin import DOF_NAMES
+from vtwin.effects import EFFECT_IDS, EffectError, apply_effect
 from vtwin.errors import VtwinError
-from vtwin.model import VesselModel, bem_arguments, build_model, database_key, load_database
+from vtwin.model import VesselModel, build_model, database_key, derived_database, load_database
 from vtwin.spectra import PAPER_SCALE, PAPER_WHITE_NOISE_CORNERS, froude_scale_frequency, jonswap, trapezoid_white_noise
 from vtwin.timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, wave_ramp
 from vtwin.vessel import Vessel, load_vessel, parse_vessel
@@ -70,9 +71,8 @@ __all__ = [
 
 LOG = logging.getLogger(__name__)
 
-EFFECTS = ("viscous_roll_damping", "nonlinear_restoring", "trapped_fluid", "gm_error", "roll_inertia_error",
-           "mooring_stiffness", "sensor_lever_arm", "sensor_time_offset", "none")
-"""Effect ids a case can conceal (the ids of issue 5's report)."""
+EFFECTS = EFFECT_IDS
+"""Effect ids a case can conceal (the ids of issue 5's report, :data:`vtwin.effects.EFFECT_IDS`)."""
 
 TRUTH_SUFFIX = ".truth.json"
 TRUTH_SCHEMA = "concealed_truth/1"
@@ -285,57 +285,14 @@ CAMPAIGNS = {
 
 
 # ----------------------------------------------------------------------------- effects
-def _raise_kg(doc, p):
-    doc["loading"]["cog_m"][2] = float(doc["loading"]["cog_m"][2]) + float(p["kg_offset_m"])
-    return doc
-
-
-def _add_quadratic_roll(doc, p):
-    d = doc.setdefault("damping", {}) or {}
-    doc["damping"] = d
-    d["roll_quadratic_N_m_s2_rad2"] = float(d.get("roll_quadratic_N_m_s2_rad2", 0.0)) + float(
-        p["roll_quadratic_N_m_s2_rad2"])
-    return doc
-
-
-def _restrict_wells(doc, p):
-    wells = doc.get("wells") or []
-    if not wells:
-        raise CampaignError("trapped_fluid needs a vessel with wells (the vessel file has none)")
-    frac = float(p["opening_fraction_of_well_area"])
-    for w in wells:
-        if not w.get("open_bottom", False):
-            continue
-        w["opening_area_m2"] = round(frac * float(w["size_m"][0]) * float(w["size_m"][1]), 6)
-        if "discharge_coefficient" in p:
-            w["discharge_coefficient"] = float(p["discharge_coefficient"])
-    return doc
-
-
-def _move_point(doc, p):
-    pts = doc.get("points") or {}
-    name = p["point"]
-    if name not in pts:
-        raise CampaignError(f"sensor_lever_arm: point {name!r} is not in the vessel file (points: {', '.join(pts)})")
-    pts[name] = [round(float(a) + float(b), 9) for a, b in zip(pts[name], p["offset_m"])]
-    return doc
-
-
-def _scale_roll_inertia(doc, p):
-    doc["loading"]["radii_of_gyration_m"][0] = float(doc["loading"]["radii_of_gyration_m"][0]) * float(
-        p["kxx_factor"])
-    return doc
-
-
-def _scale_mooring(doc, p):
-    m = doc.get("mooring") or {}
-    f = float(p["stiffness_factor"])
-    for s in m.get("springs", []) or []:
-        s["stiffness_N_m"] = float(s["stiffness_N_m"]) * f
-    hs = m.get("horizontal_stiffness") or {}
-    for k in list(hs):
-        hs[k] = float(hs[k]) * f
-    return doc
+def _doc(effect):
+    """The truth's vessel-file change: the core recipe (vtwin.effects), errors as CampaignError."""
+    def change(doc, p):
+        try:
+            return apply_effect(doc, effect, p)
+        except EffectError as e:
+            raise CampaignError(str(e)) from None
+    return change
 
 
 @dataclass(frozen=True)
@@ -347,14 +304,14 @@ class _Recipe:
 
 
 _RECIPES = {
-    "viscous_roll_damping": _Recipe(doc=_add_quadratic_roll, required=("roll_quadratic_N_m_s2_rad2",)),
+    "viscous_roll_damping": _Recipe(doc=_doc("viscous_roll_damping"), required=("roll_quadratic_N_m_s2_rad2",)),
     "nonlinear_restoring": _Recipe(options=lambda p: {"nonlinear": True}),
-    "trapped_fluid": _Recipe(doc=_restrict_wells, options=lambda p: {"wells": "dynamic"},
+    "trapped_fluid": _Recipe(doc=_doc("trapped_fluid"), options=lambda p: {"wells": "dynamic"},
                              required=("opening_fraction_of_well_area",)),
-    "gm_error": _Recipe(doc=_raise_kg, required=("kg_offset_m",)),
-    "roll_inertia_error": _Recipe(doc=_scale_roll_inertia, required=("kxx_factor",)),
-    "mooring_stiffness": _Recipe(doc=_scale_mooring, required=("stiffness_factor",)),
-    "sensor_lever_arm": _Recipe(doc=_move_point, required=("point", "offset_m")),
+    "gm_error": _Recipe(doc=_doc("gm_error"), required=("kg_offset_m",)),
+    "roll_inertia_error": _Recipe(doc=_doc("roll_inertia_error"), required=("kxx_factor",)),
+    "mooring_stiffness": _Recipe(doc=_doc("mooring_stiffness"), required=("stiffness_factor",)),
+    "sensor_lever_arm": _Recipe(doc=_doc("sensor_lever_arm"), required=("point", "offset_m")),
     "sensor_time_offset": _Recipe(delays=lambda p: {p["channel"]: float(p["delay_s"])},
                                   required=("channel", "delay_s")),
     "none": _Recipe(),
@@ -471,32 +428,13 @@ def default_cases() -> dict[str, Case]:
 
 # ----------------------------------------------------------------------------- truth set-up
 def truth_database(twin_model: VesselModel, twin_ds, truth_model: VesselModel):
-    """The hydrodynamic database of the truth, derived from the twin's (never a new BEM solve).
-
-    Same database key: the twin's database itself.  A key that differs only by the rotation centre
-    (KG changed; same hull, drafts, environment and grids): the twin's database moved to the
-    truth's CoG (:func:`vtwin.hydrodb.transformed`, exact).  Anything else raises.
-    """
-    v = truth_model.vessel
-    if v.hydro.database is not None:  # an imported database: load_database moves it to the truth's CoG itself
-        return load_database(truth_model, build=False)
-    key = database_key(truth_model)
-    if key == database_key(twin_model):
-        return twin_ds
-    from vtwin import bem
-
-    shift = np.asarray(truth_model.body_to_hydro[1], float) - np.asarray(twin_model.body_to_hydro[1], float)
-    same_axes = np.allclose(truth_model.body_to_hydro[0], twin_model.body_to_hydro[0], atol=1e-12)
-    rc_twin_in_truth = np.asarray(twin_model.cog_hydro, float) + shift
-    args = bem_arguments(truth_model)
-    args["rotation_center"] = rc_twin_in_truth
-    mesh = args.pop("mesh")
-    if not same_axes or bem.database_key(mesh, **args) != database_key(twin_model):
-        raise CampaignError(
-            f"the truth of {v.name} changes more than the CoG of the hydrodynamic database (hull, drafts, "
-            "environment or grids differ from the twin's): the shipped database does not apply and this "
-            "generator does not run BEM; change only loading.cog_m, damping, wells, points, mooring or radii")
-    return hydrodb.transformed(twin_ds, origin_shift=shift, rotation_center=truth_model.cog_hydro)
+    """The hydrodynamic database of the truth, derived from the twin's (never a new BEM solve):
+    :func:`vtwin.model.derived_database` (the twin's own, or moved to the truth's CoG)."""
+    try:
+        return derived_database(truth_model, twin_model, twin_ds)
+    except VtwinError as e:
+        raise CampaignError(f"truth of {truth_model.vessel.name}: {e}; change only loading.cog_m, damping, "
+                            "wells, points, mooring or radii") from None
 
 
 @dataclass

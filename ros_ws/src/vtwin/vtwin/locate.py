@@ -179,32 +179,61 @@ class TwinRun:
     sim_a: np.ndarray
     model: object = field(repr=False, default=None)
     info: dict = field(default_factory=dict)
+    _kin: dict = field(default_factory=dict, repr=False)
 
     def channel(self, name: str, t_s) -> np.ndarray:
         """The twin's value of a channel (as :func:`recorded_channels` names them) at times ``t_s``."""
         t_s = np.asarray(t_s, float)
+        offsets = self.model.vessel.sensor_time_offsets  # the channel shows at t what happened at t - offset
         if name in DOF_NAMES:
-            return np.interp(t_s, self.sim_t_s, self.sim_x[:, DOF_NAMES.index(name)])
+            return np.interp(t_s - offsets.get("pose", 0.0), self.sim_t_s, self.sim_x[:, DOF_NAMES.index(name)])
         point, _, comp = name.rpartition("/")
         kind, _, ax = comp.partition("_")
         if point not in self.model.vessel.points or kind not in ("acc", "gyro") or ax not in _AX:
             raise LocateError(f"channel {name!r}: unknown to the twin (points: {', '.join(self.model.vessel.points)})")
-        k = point_kinematics(self.model, self.model.vessel.points[point], self.sim_x, self.sim_v, self.sim_a)
+        k = self._kin.get(point)
+        if k is None:
+            k = self._kin[point] = point_kinematics(self.model, self.model.vessel.points[point], self.sim_x,
+                                                    self.sim_v, self.sim_a)
         arr = k["specific_force" if kind == "acc" else "body_rates"][:, _AX.index(ax)]
-        return np.interp(t_s, self.sim_t_s, arr)
+        return np.interp(t_s - offsets.get(point, 0.0), self.sim_t_s, arr)
 
 
-def _start_state(t, y, fit_s):
-    """Value and rate at t[0] from a quadratic least-squares fit over the first fit_s seconds."""
+def _start_state(t, y, fit_s, n_sigma=3.0):
+    """Value and rate at t[0] from a quadratic least-squares fit over the first fit_s seconds.
+
+    The rate is kept only where it exceeds ``n_sigma`` of its standard error: a decay is released
+    from rest, and a noise-made initial rate of a softly restrained DOF (sway or yaw on a soft mooring)
+    would send the twin drifting further than the real motion."""
     m = t <= t[0] + fit_s
     if m.sum() < 5:
         m = np.zeros_like(t, bool)
         m[:min(5, t.size)] = True
     tt = t[m] - t[0]
-    if tt.size < 3:
+    if tt.size < 4:
         return float(y[0]), 0.0
-    c = np.polyfit(tt, y[m], 2)
-    return float(c[2]), float(c[1])
+    c, cov = np.polyfit(tt, y[m], 2, cov=True)
+    rate_se = math.sqrt(max(float(cov[1, 1]), 0.0))
+    return float(c[2]), float(c[1]) if abs(c[1]) > n_sigma * rate_se else 0.0
+
+
+def _wave_band(t, eta, lo, hi, fraction):
+    """(omega_min, omega_max) of the waves in a probe record: where its Welch spectrum exceeds
+    ``fraction`` of the peak, widened by one spectral line each side, clipped to [lo, hi]."""
+    if fraction <= 0:
+        return lo, hi
+    from scipy.signal import welch
+
+    dt = float(np.median(np.diff(t)))
+    nps = min(t.size, max(256, 2 ** int(math.log2(max(t.size // 8, 1)))))
+    f, p = welch(np.asarray(eta, float) - np.mean(eta), fs=1.0 / dt, nperseg=nps)
+    w = 2 * math.pi * f
+    p[0] = 0.0  # the zero-frequency line holds what the segment means leave, not waves
+    if not np.any(p > 0):
+        return lo, hi
+    on = np.flatnonzero(p >= fraction * p.max())
+    dw = w[1] - w[0]
+    return max(lo, float(w[on[0]] - dw)), min(hi, float(w[on[-1]] + dw))
 
 
 def _sim_dt(dt_rec, dt_max):
@@ -223,7 +252,7 @@ def _wave_probe(trial: TrialData):
 
 def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = None, dt_max_s: float = 0.1,
                 warmup_s: float = 300.0, ramp_s: float = 30.0, fit_s: float = 1.0,
-                options: dict | None = None) -> TwinRun:
+                options: dict | None = None, wave_band_fraction: float = 1e-3) -> TwinRun:
     """Drive the twin with the trial's own waves, or release it from the trial's initial state.
 
     Parameters
@@ -247,7 +276,13 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         Decays: the initial value and rate of each DOF come from a quadratic fit over this
         many seconds of the pose, s.
     options : dict, optional
-        Further :class:`vtwin.timedomain.SimulationOptions` fields (``nonlinear``, ``wells``, ...).
+        Further :class:`vtwin.timedomain.SimulationOptions` fields (``nonlinear``, ``wells``, ...);
+        the vessel file's ``simulation:`` block gives the defaults.
+    wave_band_fraction : float
+        Wave trials: the reconstruction keeps the band where the probe's spectrum (Welch) exceeds this
+        fraction of its peak, within the database's range.  Outside it the probe record holds noise and
+        the leakage of a record that is not periodic, which would drive spurious low-frequency heave and
+        roll (heave follows the waves 1:1 there); 0 keeps the database's whole range.
 
     Returns
     -------
@@ -264,8 +299,8 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         raise LocateError(f"trial {trial.name}: {t.size} samples; at least 16 are needed to replay it")
     dt_rec = float(np.median(np.diff(t)))
     dt = _sim_dt(dt_rec, dt_max_s)
-    extra = dict(options or {})
-    info = {"dt_s": dt}
+    extra = {**model.vessel.simulation, **(options or {})}  # the vessel file's defaults, then the caller's
+    info = {"dt_s": dt, "options": dict(extra)}
     if trial.kind == "decay":
         x0, v0 = np.zeros(6), np.zeros(6)
         if trial.pose6 is not None:
@@ -290,9 +325,9 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         pname, (tp, xy, eta_p) = _wave_probe(trial)
         tp = np.asarray(tp, float)
         env = model.vessel.environment
+        lo, hi = _wave_band(tp, eta_p, float(ds.omega.min()), float(ds.omega.max()), wave_band_fraction)
         wf = WaveField.from_record(tp, eta_p, heading=trial.heading_rad, probe_xy=tuple(np.asarray(xy, float)),
-                                   omega_min=float(ds.omega.min()), omega_max=float(ds.omega.max()),
-                                   g=env.gravity, water_depth=env.water_depth)
+                                   omega_min=lo, omega_max=hi, g=env.gravity, water_depth=env.water_depth)
         # sim time s <-> record time tp[0] - warmup + s: the periodic reconstruction run earlier
         sim_waves = replace(wf, amplitude=wf.amplitude * np.exp(1j * wf.omega * warmup_s), t0=0.0)
         dur = warmup_s + float(t[-1] - tp[0]) + dt
@@ -301,8 +336,10 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         st = res.t + tp[0] - warmup_s
         waves = wf
         eta = wf.elevation(t, 0.0, 0.0)
-        info.update(probe=pname, warmup_s=warmup_s, variance_kept_fraction=wf.info.get("variance_kept_fraction"))
-    pose6 = np.column_stack([np.interp(t, st, res.x[:, i]) for i in range(6)])
+        info.update(probe=pname, warmup_s=warmup_s, variance_kept_fraction=wf.info.get("variance_kept_fraction"),
+                    wave_band_rad_s=(lo, hi))
+    tp_pose = t - model.vessel.sensor_time_offsets.get("pose", 0.0)
+    pose6 = np.column_stack([np.interp(tp_pose, st, res.x[:, i]) for i in range(6)])
     return TwinRun(trial=trial.name, t_s=t, pose6=pose6, eta_origin=eta, waves=waves, sim_t_s=st, sim_x=res.x,
                    sim_v=res.v, sim_a=res.a, model=model, info=info)
 

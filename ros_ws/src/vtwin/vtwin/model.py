@@ -178,6 +178,40 @@ def load_database(model: VesselModel, *, build: bool = True, progress: bool = Tr
     return bem.cached_solve(cache_dir(), progress=progress, name=v.name, **args)
 
 
+def derived_database(model: VesselModel, reference: VesselModel, reference_ds: xr.Dataset) -> xr.Dataset:
+    """The hydrodynamic database of ``model`` derived from a reference model's, without a BEM solve.
+
+    Same database key: the reference's database itself.  A key that differs only by the rotation
+    centre (KG or LCG changed; same hull, drafts, environment and grids): the reference database moved
+    to ``model``'s CoG (:func:`vtwin.hydrodb.transformed`, an exact rigid transform of the radiation and
+    excitation coefficients).  A vessel file naming its own database: that file, moved to its CoG.
+
+    Raises
+    ------
+    HydroDatabaseError
+        Anything else of the BEM input differs (hull, drafts, environment or frequency grids): the
+        reference database does not apply; build one with ``vtwin hydro``.
+    """
+    if model.vessel.hydro.database is not None:
+        return load_database(model, build=False)
+    key = database_key(model)
+    if key == database_key(reference):
+        return reference_ds
+    from . import bem
+
+    shift = np.asarray(model.body_to_hydro[1], float) - np.asarray(reference.body_to_hydro[1], float)
+    same_axes = np.allclose(model.body_to_hydro[0], reference.body_to_hydro[0], atol=1e-12)
+    args = bem_arguments(model)
+    args["rotation_center"] = np.asarray(reference.cog_hydro, float) + shift
+    mesh = args.pop("mesh")
+    if not same_axes or bem.database_key(mesh, **args) != database_key(reference):
+        raise HydroDatabaseError(
+            f"{model.vessel.name}: the change from the reference vessel moves more than the CoG (hull, drafts, "
+            "environment or grids differ), so the reference hydrodynamic database does not apply; build one "
+            f"with: vtwin hydro <vessel file>")
+    return hydrodb.transformed(reference_ds, origin_shift=shift, rotation_center=model.cog_hydro)
+
+
 def _check_matches(model: VesselModel, ds: xr.Dataset, source: str):
     env = model.vessel.environment
     if abs(float(ds.attrs["rho"]) - env.water_density) > 1e-6 * env.water_density:

@@ -134,6 +134,12 @@ class Vessel:
     depth: float  # m, baseline to deck (top of hull geometry)
     path: Path | None = None
     text: str = ""  # the YAML as read (published as /vessel/description later)
+    # how the time-domain twin runs this vessel unless told otherwise (``simulation:`` block):
+    # {"nonlinear": bool, "wells": "static" | "dynamic"}; empty = the SimulationOptions defaults
+    simulation: dict = field(default_factory=dict)
+    # recorded-minus-true time of a sensor's stamps (``sensors.time_offsets_s``), s: the channel
+    # reports at t what happened at t - offset.  Keys: a point name (its IMU) or "pose".
+    sensor_time_offsets: dict = field(default_factory=dict)
 
     @property
     def mean_draft(self) -> float:
@@ -426,6 +432,34 @@ def _points(r, d):
     return out
 
 
+def _simulation(r, d):
+    s = r.mapping(d.get("simulation"), "simulation", required=False)
+    _unknown_keys(r, s, {"nonlinear", "wells"}, "simulation")
+    out = {}
+    if "nonlinear" in s:
+        if not isinstance(s["nonlinear"], bool):
+            r.fail("simulation.nonlinear", f"expected true or false, got {s['nonlinear']!r}")
+        out["nonlinear"] = s["nonlinear"]
+    if "wells" in s:
+        if s["wells"] not in ("static", "dynamic"):
+            r.fail("simulation.wells", f"expected 'static' or 'dynamic', got {s['wells']!r}")
+        out["wells"] = s["wells"]
+    return out
+
+
+def _sensors(r, d):
+    s = r.mapping(d.get("sensors"), "sensors", required=False)
+    _unknown_keys(r, s, {"time_offsets_s"}, "sensors")
+    offs = r.mapping(s.get("time_offsets_s"), "sensors.time_offsets_s", required=False)
+    pts = set((d.get("points") or {}).keys()) | {"pose"}
+    out = {}
+    for k, v in offs.items():
+        if k not in pts:
+            r.fail(f"sensors.time_offsets_s.{k}", f"not a point of this file nor 'pose' (known: {', '.join(sorted(pts))})")
+        out[str(k)] = r.number(v, f"sensors.time_offsets_s.{k}", unit="s", lo=-60, hi=60)
+    return out
+
+
 def _hydro(r, d, base):
     h = r.mapping(d.get("hydrodynamics"), "hydrodynamics", required=False)
     _unknown_keys(r, h, {"omega_rad_s", "wave_directions_deg", "panel_size_m", "database",
@@ -473,7 +507,7 @@ def parse_vessel(data: Any, *, source="vessel file", base: Path | None = None, t
     if d.get("schema") != SCHEMA:
         r.fail("schema", f"must be {SCHEMA!r}, got {d.get('schema')!r}")
     _unknown_keys(r, d, {"schema", "name", "description", "source", "environment", "hull", "loading",
-                         "damping", "mooring", "wells", "points", "hydrodynamics"}, "")
+                         "damping", "mooring", "wells", "points", "hydrodynamics", "simulation", "sensors"}, "")
     strings = {}
     for k in ("name", "description", "source"):
         v = r.key(d, k, "")
@@ -487,7 +521,8 @@ def parse_vessel(data: Any, *, source="vessel file", base: Path | None = None, t
         name=strings["name"], description=strings["description"], source=strings["source"],
         environment=env, hull=hull, loading=loading, damping=_damping(r, d), mooring=_mooring(r, d),
         wells=_wells(r, d), points=_points(r, d), hydro=_hydro(r, d, base), lpp=lpp,
-        depth=depth, path=None, text=text)
+        depth=depth, path=None, text=text, simulation=_simulation(r, d),
+        sensor_time_offsets=_sensors(r, d))
 
 
 def builtin_vessels() -> list[str]:

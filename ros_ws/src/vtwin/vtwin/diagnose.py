@@ -1,0 +1,1212 @@
+"""Find the physics the twin left out (issue 5): locate, explain, model and fit, show.
+
+The reasoning a naval architect follows, made explicit and repeatable:
+
+1. **Locate** (:func:`vtwin.locate.locate`): replay the twin on every trial (decays from their
+   release state, wave trials driven by their own measured waves) and build the mismatch map.
+2. **Explain**: every effect of the library (:mod:`vtwin.effects`) that applies to the vessel is
+   tried as a hypothesis.  Its parameters are estimated from the trials (:class:`_Fitter`
+   strategies below), and the hypothesis is scored by how much of the twin's misfit it removes on
+   trials *it was not fitted to* (two-fold cross-validation across trials; one trial: its two
+   halves).  The documented signature of each effect (decay period/damping against amplitude, gain
+   trend with the sea state, Rayleigh tail, per-sensor lags) is checked against the mismatch map
+   and reported as the evidence, in plain words.
+3. **Model and fit**: the best hypothesis is kept only if it earns its keep (selection rule
+   below); its parameters are then fitted on all trials, with standard deviations, and written
+   into the improved vessel file.  The search repeats on top of the kept effect (at most
+   ``max_effects``).
+4. **Show**: per-channel error before and after; :func:`write_outputs` writes ``report.json``
+   (``schema: diagnosis/1``), the improved vessel file, plots and a .rrd (through the adapter).
+
+Misfit measure.  For a trial and a channel whose recording carries signal (its white-noise floor
+from second differences is below ``informative_floor`` of its std), the normalised rms error of
+the mean-removed twin against the recording, ``e = rms(y - y_twin) / std(y)``, on the comparison
+window (wave trials skip their first ``skip_s``: the twin's start state there is the periodic
+reconstruction's, not the true one).  The *excess* misfit ``max(e^2 - f^2, 0)`` (``f``: the noise
+floor) is what a model can remove; an effect's misfit ``E`` is the sum of excess misfits over the
+channels it can affect (a physical effect: all channels; a sensor effect: that sensor's).
+
+Selection rule (a hypothesis is kept when all hold):
+
+* cross-validated score ``s = 1 - E_after(held out) / E_before(held out) >= min_score`` (default
+  0.2: it removes at least a fifth of the held-out excess misfit of its channels);
+* its parameter differs from "no change" by more than ``n_sigma`` standard deviations (where it
+  has one);
+* the held-out misfit over *all* channels does not grow;
+* the twin's excess misfit on those channels was not at noise level: mean ``e`` above the mean
+  floor by ``min_excess`` (default 0.05).
+
+Two hypotheses whose scores differ by less than ``tie_margin`` both stay in the explanation, with
+the test that would separate them.
+
+Parameter uncertainties are Gauss-Newton standard deviations from the residuals of the fit
+(``sigma^2 (J^T J)^-1``), inflated for the residuals' autocorrelation by the AR(1) effective
+sample count ``n (1 - r1) / (1 + r1)`` per channel; the estimates from the two folds are reported
+beside them.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import yaml
+
+from . import DOF_NAMES
+from .effects import EFFECT_IDS, LIBRARY, EffectError, apply_effect
+from .errors import VtwinError
+from .locate import LocateResult, TrialData, _wave_band, _wave_probe, locate, recorded_channels, replay_twin
+from .model import build_model, derived_database
+from .timedomain import TimeDomainTwin
+from .vessel import parse_vessel
+
+__all__ = ["SCHEMA", "DiagnoseError", "DiagnoseOptions", "Candidate", "Diagnosis", "Workspace", "diagnose",
+           "split_trial", "channel_group"]
+
+SCHEMA = "diagnosis/1"
+ROLL = DOF_NAMES.index("roll")
+
+
+class DiagnoseError(VtwinError):
+    """The diagnosis cannot run on the input given (no usable trial, a twin that does not load)."""
+
+
+@dataclass(frozen=True)
+class DiagnoseOptions:
+    """Thresholds of the selection rule (module docstring) and run settings."""
+
+    min_score: float = 0.2
+    min_excess: float = 0.05
+    n_sigma: float = 2.0
+    tie_margin: float = 0.05
+    informative_floor: float = 0.2
+    max_effects: int = 2
+    skip_s: float | None = None
+    effects: tuple = tuple(e for e in EFFECT_IDS if e != "none")
+    max_residual_samples: int = 4000  # per channel, for the parameter covariance (subsampled)
+    min_round1_score: float = 0.02  # later rounds retry only hypotheses that explained this much in round 1
+    min_band_share: float = 0.02  # a wave-trial band counts when it holds this share of the channel's power
+    search_max_s: float = 1200.0  # wave trials longer than this (after skip_s) are searched on their start only
+
+
+def channel_group(channel: str) -> str:
+    """The sensor a channel comes from: "pose" for a DOF, the point name for an IMU channel."""
+    return channel.rpartition("/")[0] if "/" in channel else "pose"
+
+
+def slice_trial(trial: TrialData, lo: float, hi: float, name: str, *, keep_initial: bool = True) -> TrialData:
+    """The part of a trial with lo <= t <= hi (s, the recording's clock), as a trial named ``name``."""
+    def cut(tt):
+        tt = np.asarray(tt, float)
+        return (tt >= lo) & (tt <= hi)
+    m = cut(trial.t_s)
+    imu = {p: (np.asarray(tt)[cut(tt)], np.asarray(f)[cut(tt)], np.asarray(w)[cut(tt)])
+           for p, (tt, f, w) in trial.imu.items()}
+    probes = {p: (np.asarray(tt)[cut(tt)], xy, np.asarray(e)[cut(tt)]) for p, (tt, xy, e) in trial.probes.items()}
+    return replace(trial, t_s=np.asarray(trial.t_s)[m], pose6=None if trial.pose6 is None else trial.pose6[m],
+                   imu=imu, probes=probes, name=name, initial_roll_rad=trial.initial_roll_rad if keep_initial else None)
+
+
+def split_trial(trial: TrialData) -> list[TrialData]:
+    """The two halves of a trial (for cross-validation when there is only one trial)."""
+    t = np.asarray(trial.t_s, float)
+    mid = t[0] + 0.5 * (t[-1] - t[0])
+    return [slice_trial(trial, t[0], mid, f"{trial.name}[first half]"),
+            slice_trial(trial, mid, t[-1], f"{trial.name}[second half]", keep_initial=False)]
+
+
+# ----------------------------------------------------------------------------- twin variants
+@dataclass
+class _Variant:
+    doc: dict
+    text: str
+    model: object
+    ds: object
+    td: TimeDomainTwin
+
+
+class Workspace:
+    """The twin, its variants and their replays, cached (a variant is a vessel-file document).
+
+    Parameters
+    ----------
+    doc : dict
+        The twin's vessel-file YAML document.
+    trials : list of TrialData
+    base_dir : pathlib.Path, optional
+        Directory that relative paths of the vessel file (mesh, database) refer to.
+    options : DiagnoseOptions
+    """
+
+    def __init__(self, doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions | None = None):
+        self.opts = options or DiagnoseOptions()
+        self.base_dir = base_dir
+        self.trials = {t.name: t for t in trials}
+        self._variants: dict = {}
+        self._runs: dict = {}
+        self._errs: dict = {}
+        self._lags: dict = {}
+        self.notes: list = []
+        self.replays = 0
+        self.base = self.variant(doc)
+        self.chan = {tr.name: self._channels(tr) for tr in trials}
+
+    # -- variants and runs
+    def variant(self, doc: dict) -> _Variant:
+        text = yaml.safe_dump(doc, sort_keys=False)
+        v = self._variants.get(text)
+        if v is None:
+            vessel = parse_vessel(doc, source="twin variant", base=self.base_dir, text=text)
+            model = build_model(vessel)
+            if not self._variants:
+                from .model import load_database
+                ds = load_database(model, build=False)
+            else:
+                ds = derived_database(model, self.base.model, self.base.ds)
+            td = TimeDomainTwin(model, ds)  # the radiation fit is cached per database (vtwin.timedomain)
+            v = self._variants[text] = _Variant(doc, text, model, ds, td)
+        return v
+
+    def run(self, v: _Variant, name: str):
+        key = (v.text, name)
+        r = self._runs.get(key)
+        if r is None:
+            r = self._runs[key] = replay_twin(v.model, v.ds, self.trials[name], twin=v.td)
+            self.replays += 1
+        return r
+
+    # -- channels and errors
+    def _channels(self, tr: TrialData) -> dict:
+        out = {}
+        band = None
+        if tr.kind != "decay" and tr.probes:
+            try:
+                _, (tp, _, eta) = _wave_probe(tr)
+                band = _wave_band(np.asarray(tp, float), np.asarray(eta, float), float(self.base.ds.omega.min()),
+                                  float(self.base.ds.omega.max()), 1e-3)
+            except VtwinError:
+                band = None
+        for c, (t, y) in recorded_channels(tr).items():
+            t, y = np.asarray(t, float), np.asarray(y, float)
+            if y.size < 16 or not np.isfinite(y).all():
+                continue
+            m = np.ones(t.size, bool)
+            if tr.kind != "decay":
+                s = self.opts.skip_s if self.opts.skip_s is not None else min(0.2 * (t[-1] - t[0]), 120.0)
+                m = t >= t[0] + s
+            yr = y[m] - y[m].mean()
+            sd = float(np.std(yr))
+            if sd == 0.0:
+                continue
+            floor = float(np.std(np.diff(yr, 2)) / math.sqrt(6.0)) / sd
+            ch = {"t": t[m], "y": yr, "sd": sd, "floor": floor, "informative": floor < self.opts.informative_floor,
+                  "bands": []}
+            if band is not None and yr.size >= 256:
+                self._band_setup(ch, band)
+            out[c] = ch
+        return out
+
+    def _band_setup(self, ch, wave_band):
+        """Wave trials: misfits in the frequency domain, inside the band of the measured waves (outside
+        it neither the recording nor the twin is wave-driven: what is there are start transients, slow
+        drift the twin leaves out and noise), in total and per band below, around and above the twin's
+        roll resonance, each normalised by the recording's own power there (so that the quasi-static
+        and the inertia-governed parts of the response weigh as much as the resonance)."""
+        from .response import natural_frequency
+
+        if not hasattr(self, "_wn"):
+            self._wn = natural_frequency(self.base.model, self.base.ds, ROLL)
+        w_lo, w_hi = wave_band
+        wn = self._wn if math.isfinite(self._wn) else 0.5
+        dt = float(np.median(np.diff(ch["t"])))
+        n = ch["y"].size
+        w = 2 * math.pi * np.fft.rfftfreq(n, dt)
+        Y = np.fft.rfft(ch["y"])
+        noise_var = (ch["floor"] * ch["sd"]) ** 2
+
+        def band(lo, hi):
+            sel = (w >= max(lo, w_lo)) & (w <= min(hi, w_hi))
+            p = float(np.sum(np.abs(Y[sel]) ** 2))
+            if sel.sum() < 4 or p <= 0:
+                return None
+            # white noise of variance s^2 puts E|Y_k|^2 = n s^2 into every rfft bin
+            return sel, p, math.sqrt(noise_var * n * sel.sum() / p)
+        full = band(0.0, math.inf)
+        if full is None:
+            ch["informative"] = False
+            return
+        ch["full"] = full
+        ch["floor"] = full[2]
+        ch["informative"] = full[2] < self.opts.informative_floor
+        for name, lo, hi in (("below_roll_resonance", 0.0, 0.75 * wn), ("roll_resonance", 0.75 * wn, 1.33 * wn),
+                             ("above_roll_resonance", 1.33 * wn, math.inf)):
+            b = band(lo, hi)
+            # a band counts when it carries signal and a share of the channel's power worth modelling: in a
+            # nearly empty band the normalised error is the leakage of the record's ends, not the physics
+            if b is not None and b[2] < self.opts.informative_floor and b[1] >= self.opts.min_band_share * full[1]:
+                ch["bands"].append((name, *b))
+
+    def errors(self, v: _Variant, names, *, bands: bool = False) -> dict:
+        """(trial, channel) -> (nrmse, noise floor) over the informative channels of the trials; with
+        ``bands``, wave trials give (trial, channel@band) entries per frequency band instead."""
+        out = {}
+        for n in names:
+            key = (v.text, n)
+            e = self._errs.get(key)
+            if e is None:
+                run = self.run(v, n)
+                e = {}
+                for c, ch in self.chan[n].items():
+                    if not ch["informative"]:
+                        continue
+                    try:
+                        yt = run.channel(c, ch["t"])
+                    except VtwinError:
+                        continue
+                    r = ch["y"] - (yt - yt.mean())
+                    if "full" not in ch:
+                        e[c] = (float(np.sqrt(np.mean(r**2)) / ch["sd"]), ch["floor"])
+                        continue
+                    R = np.fft.rfft(r)
+                    sel, p, fl = ch["full"]
+                    e[c] = (float(np.sqrt(np.sum(np.abs(R[sel]) ** 2) / p)), fl)
+                    if ch["bands"]:
+                        for bname, sel, p, fl in ch["bands"]:
+                            e[f"{c}@{bname}"] = (float(np.sqrt(np.sum(np.abs(R[sel]) ** 2) / p)), fl)
+                self._errs[key] = e
+            for c, val in e.items():
+                is_band = "@" in c
+                if bands:
+                    if is_band or not self.chan[n][c]["bands"]:
+                        out[(n, c)] = val
+                elif not is_band:
+                    out[(n, c)] = val
+        return out
+
+    def lags(self, v: _Variant, name: str) -> dict:
+        """channel -> (lag of the recording behind the twin s, its standard deviation s, trial) for the
+        informative channels that correlate with the twin at least 0.7 (:func:`vtwin.sysid.time_lag`)."""
+        from .sysid import time_lag
+
+        key = (v.text, name)
+        out = self._lags.get(key)
+        if out is None:
+            out = {}
+            run = self.run(v, name)
+            for c, ch in self.chan[name].items():
+                if not ch["informative"]:
+                    continue
+                try:
+                    yt = run.channel(c, ch["t"])
+                    lg = time_lag(ch["t"], yt - yt.mean(), ch["y"],
+                                  max_lag_s=min(2.0, 0.45 * (ch["t"][-1] - ch["t"][0])))
+                except VtwinError:
+                    continue
+                if lg.correlation < 0.7:
+                    continue
+                unc = lg.phase_lag_std_s if math.isfinite(lg.phase_lag_std_s) else lg.resolution_s
+                out[c] = (lg.lag_s, max(unc, 0.05 * lg.resolution_s), name)
+            self._lags[key] = out
+        return out
+
+    def residuals(self, v: _Variant, names, channels=None) -> tuple[np.ndarray, np.ndarray]:
+        """Normalised residual samples (subsampled) and the per-sample weight of the AR(1) correction."""
+        res, wts = [], []
+        for n in names:
+            run = self.run(v, n)
+            for c, ch in self.chan[n].items():
+                if not ch["informative"] or (channels is not None and not channels(c)):
+                    continue
+                try:
+                    yt = run.channel(c, ch["t"])
+                except VtwinError:
+                    continue
+                r = (ch["y"] - (yt - yt.mean())) / ch["sd"]
+                step = max(1, r.size // self.opts.max_residual_samples)
+                rs = r[::step]
+                res.append(rs)
+                wts.append(np.full(rs.size, 1.0))
+        if not res:
+            return np.zeros(0), np.zeros(0)
+        return np.concatenate(res), np.concatenate(wts)
+
+    def n_effective_factor(self, v: _Variant, names, channels=None) -> float:
+        """N / N_eff of the residuals (AR(1) effective sample count), >= 1."""
+        ratios = []
+        for n in names:
+            run = self.run(v, n)
+            for c, ch in self.chan[n].items():
+                if not ch["informative"] or (channels is not None and not channels(c)):
+                    continue
+                try:
+                    yt = run.channel(c, ch["t"])
+                except VtwinError:
+                    continue
+                r = ch["y"] - (yt - yt.mean())
+                step = max(1, r.size // self.opts.max_residual_samples)
+                r = r[::step] - r[::step].mean()
+                d = float(np.dot(r, r))
+                r1 = float(np.dot(r[:-1], r[1:]) / d) if d > 0 else 0.0
+                r1 = min(max(r1, 0.0), 0.999)
+                ratios.append((1 + r1) / (1 - r1))
+        return float(np.mean(ratios)) if ratios else 1.0
+
+
+def _excess(errs: dict, channels=None) -> tuple[float, float, float, int]:
+    """(sum of excess misfits, mean nrmse, mean floor, channel count) over the selected channels."""
+    ex, es, fs, n = 0.0, 0.0, 0.0, 0
+    for (_, c), (e, f) in errs.items():
+        if channels is not None and not channels(c.partition("@")[0]):
+            continue
+        ex += max(min(e, 2.0) ** 2 - f * f, 0.0)  # capped: a diverging channel must not dominate
+        es += e
+        fs += f
+        n += 1
+    return ex, (es / n if n else math.nan), (fs / n if n else math.nan), n
+
+
+# ----------------------------------------------------------------------------- fitting helpers
+def _gn_std(ws: Workspace, make, theta, steps, names, channels=None) -> np.ndarray:
+    """Gauss-Newton standard deviations of parameters theta (central differences of the residuals)."""
+    theta = np.atleast_1d(np.asarray(theta, float))
+    v0 = ws.variant(make(theta))
+    r0, _ = ws.residuals(v0, names, channels)
+    if r0.size <= theta.size:
+        return np.full(theta.size, math.nan)
+    J = np.zeros((r0.size, theta.size))
+    for k, h in enumerate(steps):
+        tp, tm = theta.copy(), theta.copy()
+        tp[k] += h
+        tm[k] -= h
+        rp, _ = ws.residuals(ws.variant(make(tp)), names, channels)
+        rm, _ = ws.residuals(ws.variant(make(tm)), names, channels)
+        if rp.size != r0.size or rm.size != r0.size:
+            return np.full(theta.size, math.nan)
+        J[:, k] = (rp - rm) / (2 * h)
+    s2 = float(r0 @ r0) / (r0.size - theta.size)
+    try:
+        cov = s2 * np.linalg.inv(J.T @ J) * ws.n_effective_factor(v0, names, channels)
+    except np.linalg.LinAlgError:
+        return np.full(theta.size, math.nan)
+    return np.sqrt(np.clip(np.diag(cov), 0, None))
+
+
+def _minimise_scalar(fun, lo, hi, *, x0=None, xatol, maxiter=16):
+    """Bounded scalar minimisation (Brent), started around x0 when given."""
+    from scipy.optimize import minimize_scalar
+
+    if x0 is not None and lo < x0 < hi:
+        span = 0.5 * (hi - lo)
+        lo2, hi2 = max(lo, x0 - 0.5 * span), min(hi, x0 + 0.5 * span)
+        r = minimize_scalar(fun, bounds=(lo2, hi2), method="bounded", options={"xatol": xatol, "maxiter": maxiter})
+        if not (abs(r.x - lo2) < 2 * xatol and lo2 > lo) and not (abs(r.x - hi2) < 2 * xatol and hi2 < hi):
+            return float(r.x)
+    r = minimize_scalar(fun, bounds=(lo, hi), method="bounded", options={"xatol": xatol, "maxiter": maxiter})
+    return float(r.x)
+
+
+def _roll_decays(ws: Workspace, names) -> list:
+    return [n for n in names if ws.trials[n].kind == "decay" and str(ws.trials[n].meta.get("dof", "roll")) == "roll"
+            and ws.trials[n].pose6 is not None]
+
+
+def _decay_figures(ws: Workspace, v: _Variant, names) -> list:
+    """Per roll decay: (amplitude rad, DecayComparison) of the recording against variant v."""
+    from .sysid import decay_comparison
+
+    out = []
+    for n in _roll_decays(ws, names):
+        tr = ws.trials[n]
+        run = ws.run(v, n)
+        try:
+            dc = decay_comparison(tr.t_s, tr.pose6[:, ROLL], run.pose6[:, ROLL], n_sigma=ws.opts.n_sigma)
+        except VtwinError as e:
+            ws.notes.append(f"{n}: no decay analysis: {e}")
+            continue
+        out.append((abs(float(tr.pose6[0, ROLL] - np.median(tr.pose6[:, ROLL]))), dc))
+    return out
+
+
+def _mean_ratio(figs) -> tuple[float, float]:
+    """Inverse-variance mean period ratio over decays and its standard error (scatter-inflated)."""
+    r = np.array([dc.period_ratio for _, dc in figs])
+    s = np.array([max(dc.period_ratio_uncertainty, 1e-5) for _, dc in figs])
+    w = 1 / s**2
+    m = float(np.sum(w * r) / np.sum(w))
+    se = math.sqrt(1 / np.sum(w))
+    if r.size > 1:
+        chi2 = float(np.sum(w * (r - m) ** 2)) / (r.size - 1)
+        se *= math.sqrt(max(chi2, 1.0))
+    return m, se
+
+
+# ----------------------------------------------------------------------------- hypotheses
+@dataclass
+class _Fit:
+    params: dict
+    uncertainty: dict
+    doc: dict
+    null_sigma: float = math.nan  # |theta - null| / sigma of the main parameter (NaN: no parameter)
+    notes: list = field(default_factory=list)
+
+
+class _Hypothesis:
+    """An effect with its fitting strategy.  ``channels(c)``: the channels it can change."""
+
+    effect = "none"
+
+    def __init__(self, ws: Workspace, base: _Variant):
+        self.ws, self.base = ws, base
+
+    def applicable(self) -> str | None:
+        """None when the effect can apply to this vessel and data, else why not."""
+        return None
+
+    def channels(self, c):
+        return True
+
+    def fit(self, names) -> _Fit | None:
+        raise NotImplementedError
+
+    def _doc(self, params):
+        return apply_effect(self.base.doc, self.effect, params)
+
+    def _minimise_E(self, make, names, lo, hi, x0, xatol):
+        ws = self.ws
+
+        def E(x):
+            return _excess(ws.errors(ws.variant(make(x)), names, bands=True), self.channels)[0]
+        return _minimise_scalar(E, lo, hi, x0=x0, xatol=xatol)
+
+
+class _Viscous(_Hypothesis):
+    effect = "viscous_roll_damping"
+
+    def fit(self, names):
+        ws, m = self.ws, self.base.model
+        from .response import natural_frequency
+
+        wn = natural_frequency(m, self.base.ds, ROLL)
+        inertia = m.mass_matrix[ROLL, ROLL] + float(np.interp(wn, self.base.ds.omega.values,
+                                                               self.base.ds.added_mass.values[:, ROLL, ROLL]))
+        figs = _decay_figures(ws, self.base, names)
+        b2_0 = None
+        if figs:  # zeta(a) = p1 + p2 a with p2 = 4 B2 / (3 pi I) (vtwin.decay): the recording's extra p2
+            dp2 = [dc.amplitude_slope_recorded - dc.amplitude_slope_twin for _, dc in figs]
+            b2_0 = max(0.75 * math.pi * inertia * float(np.median(dp2)), 0.0)
+        scale = 0.75 * math.pi * inertia * 0.5  # B2 for a p2 of 0.5 /rad: 1 % more damping per 1.15 deg
+        fit_names = _roll_decays(ws, names) or names
+
+        def make(x):
+            return self._doc({"roll_quadratic_N_m_s2_rad2": float(max(x[0] if np.ndim(x) else x, 0.0)) * scale})
+        x0 = None if b2_0 is None else b2_0 / scale
+        x = self._minimise_E(make, fit_names, 0.0, max(20.0, 4 * (x0 or 0.0)), x0, xatol=0.01)
+        sd = float(_gn_std(ws, make, [max(x, 0.05)], [0.05], fit_names, self.channels)[0])
+        b2, b2_sd = x * scale, sd * scale
+        notes = [] if b2_0 is None else [f"decay estimate before the fit: B2 = {b2_0:.3g} N m s^2/rad^2"]
+        return _Fit({"roll_quadratic_N_m_s2_rad2": b2}, {"roll_quadratic_N_m_s2_rad2": b2_sd}, make(x),
+                    b2 / b2_sd if b2_sd > 0 else math.nan, notes)
+
+
+class _GM(_Hypothesis):
+    effect = "gm_error"
+
+    def _gm(self, v):
+        m = v.model
+        return float(m.stiffness[ROLL, ROLL] / (m.mass * m.vessel.environment.gravity))
+
+    def fit(self, names):
+        ws = self.ws
+        gm0 = self._gm(self.base)
+
+        def make(x):
+            return self._doc({"kg_offset_m": float(np.atleast_1d(x)[0])})
+        decays = _roll_decays(ws, names)
+        notes = []
+        if decays:  # T ~ 1/sqrt(GM): GM_true = GM_twin / r^2; two secant refinements on the replayed decays
+            d = 0.0
+            r, r_se = _mean_ratio(_decay_figures(ws, self.base, decays))
+            for _ in range(3):
+                gm = gm0 - d
+                d_new = d + gm * (1.0 - 1.0 / r**2)
+                d = float(np.clip(d_new, -0.5 * gm0, 0.9 * gm0))
+                figs = _decay_figures(ws, ws.variant(make(d)), decays)
+                if not figs:
+                    break
+                r, _ = _mean_ratio(figs)
+                if abs(r - 1.0) < 0.2 * r_se:
+                    break
+            sd = 2.0 * (gm0 - d) * r_se  # dGM/dr = -2 GM / r^3, r ~ 1
+            notes.append(f"from {len(decays)} roll decays: period ratio {r:.4f} after the fit")
+        else:
+            d = self._minimise_E(make, names, -0.3 * gm0, 0.3 * gm0, None, xatol=0.005 * gm0)
+            sd = float(_gn_std(ws, make, [d], [0.01 * gm0], names, self.channels)[0])
+        return _Fit({"kg_offset_m": d, "gm_m": gm0 - d}, {"kg_offset_m": sd, "gm_m": sd}, make(d),
+                    abs(d) / sd if sd > 0 else math.nan, notes)
+
+
+class _Inertia(_Hypothesis):
+    effect = "roll_inertia_error"
+
+    def fit(self, names):
+        ws, m = self.ws, self.base.model
+        from .response import natural_frequency
+
+        wn = natural_frequency(m, self.base.ds, ROLL)
+        a44 = float(np.interp(wn, self.base.ds.omega.values, self.base.ds.added_mass.values[:, ROLL, ROLL]))
+        i44 = m.mass_matrix[ROLL, ROLL]
+
+        def make(x):
+            return self._doc({"kxx_factor": float(np.atleast_1d(x)[0])})
+        decays = _roll_decays(ws, names)
+        if decays:  # T^2 ~ (I44 f^2 + A44): f^2 = (r^2 (I44 f^2 + A44) - A44) / I44, refined on the replays
+            f = 1.0
+            r, r_se = _mean_ratio(_decay_figures(ws, self.base, decays))
+            for _ in range(3):
+                f = math.sqrt(max((r**2 * (i44 * f * f + a44) - a44) / i44, 0.04))
+                figs = _decay_figures(ws, ws.variant(make(f)), decays)
+                if not figs:
+                    break
+                r, _ = _mean_ratio(figs)
+                if abs(r - 1.0) < 0.2 * r_se:
+                    break
+            sd = (i44 * f * f + a44) / (i44 * f) * r_se  # df/dr at r ~ 1
+        else:
+            f = self._minimise_E(make, names, 0.5, 2.0, None, xatol=1e-4)
+            sd = float(_gn_std(ws, make, [f], [0.005], names, self.channels)[0])
+        return _Fit({"kxx_factor": f, "kxx_m": f * float(m.vessel.loading.radii_of_gyration[0])},
+                    {"kxx_factor": sd, "kxx_m": sd * float(m.vessel.loading.radii_of_gyration[0])}, make(f),
+                    abs(f - 1.0) / sd if sd > 0 else math.nan)
+
+
+class _Wells(_Hypothesis):
+    effect = "trapped_fluid"
+
+    def applicable(self):
+        if not any(w.open_bottom for w in self.base.model.vessel.wells):
+            return "the vessel file has no open-bottom wells or tanks"
+        return None
+
+    def fit(self, names):
+        ws = self.ws
+        fit_names = _roll_decays(ws, names) or names
+
+        def make(x):
+            return self._doc({"opening_fraction_of_well_area": float(10 ** np.atleast_1d(x)[0])})
+        x = self._minimise_E(make, fit_names, -3.0, 0.0, None, xatol=0.01)
+        sd = float(_gn_std(ws, make, [min(x, -0.02)], [0.02], fit_names, self.channels)[0])
+        frac = 10**x
+        cd = next((w.discharge_coefficient for w in self.base.model.vessel.wells if w.open_bottom), 0.6)
+        return _Fit({"opening_fraction_of_well_area": frac, "discharge_coefficient": cd,
+                     "effective_opening_fraction": cd * frac},
+                    {"opening_fraction_of_well_area": frac * math.log(10) * sd,
+                     "effective_opening_fraction": cd * frac * math.log(10) * sd},
+                    make(x), abs(x) / sd if sd > 0 else math.nan,
+                    [f"fitted with the discharge coefficient {cd:g} of the vessel file: only Cd x opening "
+                     "(effective opening) is identifiable from motions"])
+
+
+class _Nonlinear(_Hypothesis):
+    effect = "nonlinear_restoring"
+
+    def fit(self, names):
+        figs = _decay_figures(self.ws, self.base, names)
+        params, unc, notes = {}, {}, []
+        if len(figs) >= 2:  # evidence: the recorded natural period against decay amplitude
+            a = np.array([np.degrees(x) for x, _ in figs])
+            tn = np.array([dc.recorded.natural_period_s for _, dc in figs])
+            if np.ptp(a) > 0:
+                c = np.polyfit(a, tn, 1)
+                params["recorded_period_change_s_per_deg"] = float(c[0])
+                res = tn - np.polyval(c, a)
+                unc["recorded_period_change_s_per_deg"] = (float(np.sqrt(np.sum(res**2) / max(a.size - 2, 1))
+                                                               / np.sqrt(np.sum((a - a.mean()) ** 2)))
+                                                           if a.size > 2 else math.nan)
+        notes.append("no free parameter: the hull geometry of the vessel file gives the restoring at every heel "
+                     "(hydrostatics and Froude-Krylov on the instantaneous wetted surface)")
+        return _Fit(params, unc, self._doc({}), math.nan, notes)
+
+
+class _Mooring(_Hypothesis):
+    effect = "mooring_stiffness"
+
+    def applicable(self):
+        mo = self.base.model.vessel.mooring
+        if not (mo.springs or mo.surge or mo.sway or mo.yaw):
+            return "the vessel file has no mooring (a free-floating twin); add mooring to the file to test this"
+        return None
+
+    def channels(self, c):
+        return c in ("surge", "sway", "yaw") or c.endswith("/gyro_z")
+
+    def fit(self, names):
+        def make(x):
+            return self._doc({"stiffness_factor": float(10 ** np.atleast_1d(x)[0])})
+        # decays carry the horizontal transients (natural periods of surge, sway, yaw on the mooring)
+        waves = [n for n in names if self.ws.trials[n].kind == "decay"] or names
+        x = self._minimise_E(make, waves, -1.0, 1.0, None, xatol=0.01)
+        sd = float(_gn_std(self.ws, make, [x], [0.01], waves, self.channels)[0])
+        return _Fit({"stiffness_factor": 10**x}, {"stiffness_factor": 10**x * math.log(10) * sd}, make(x),
+                    abs(x) / sd if sd > 0 else math.nan)
+
+
+class _LeverArm(_Hypothesis):
+    """One IMU's position: the specific force is affine in the position, so the offset is linear
+    least squares: f_rec - f_twin(r) = A(t) dr, A's columns from the twin at r + e_k."""
+
+    effect = "sensor_lever_arm"
+
+    def __init__(self, ws, base, point):
+        super().__init__(ws, base)
+        self.point = point
+
+    def channels(self, c):
+        return c.startswith(self.point + "/acc_")
+
+    def fit(self, names):
+        ws, v = self.ws, self.base
+        r0 = np.asarray(v.model.vessel.points[self.point], float)
+        rows, rhs, groups = [], [], []
+        for n in names:
+            run = ws.run(v, n)
+            from .timedomain import point_kinematics
+            for ax in range(3):
+                c = f"{self.point}/acc_{'xyz'[ax]}"
+                ch = ws.chan[n].get(c)
+                if ch is None or not ch["informative"]:
+                    continue
+                step = max(1, ch["t"].size // ws.opts.max_residual_samples)
+                tt = ch["t"][::step]
+                base_f = run.channel(c, tt)
+                cols = []
+                for k in range(3):
+                    e = np.zeros(3)
+                    e[k] = 1.0
+                    kin = point_kinematics(v.model, r0 + e, run.sim_x, run.sim_v, run.sim_a)
+                    cols.append(np.interp(tt, run.sim_t_s, kin["specific_force"][:, ax]) - base_f)
+                A = np.column_stack(cols)
+                A -= A.mean(axis=0)
+                y = ch["y"][::step] - (base_f - base_f.mean())
+                rows.append(A / ch["sd"])
+                rhs.append(y / ch["sd"])
+                groups.append(y.size)
+        if not rows:
+            return None
+        A, y = np.vstack(rows), np.concatenate(rhs)
+        dr, *_ = np.linalg.lstsq(A, y, rcond=None)
+        res = y - A @ dr
+        s2 = float(res @ res) / max(y.size - 3, 1)
+        r1 = float(np.dot(res[:-1], res[1:]) / max(float(res @ res), 1e-300))
+        r1 = min(max(r1, 0.0), 0.999)
+        try:
+            cov = s2 * np.linalg.inv(A.T @ A) * (1 + r1) / (1 - r1)
+        except np.linalg.LinAlgError:
+            return None
+        sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+        z = float(np.sqrt(dr @ np.linalg.solve(cov, dr)))  # Mahalanobis distance from "no offset"
+        p = {"point": self.point, "offset_m": [float(x) for x in dr], "distance_m": float(np.linalg.norm(dr))}
+        return _Fit(p, {"offset_m": [float(x) for x in sd]}, self._doc({"point": self.point, "offset_m": dr.tolist()}),
+                    z / math.sqrt(3.0) * math.sqrt(3.0) / 1.0 if math.isfinite(z) else math.nan,
+                    [f"rates of {self.point} are unaffected by its position (rigid body): they check the CoG motion"])
+
+    @property
+    def label(self):
+        return f"{self.effect}:{self.point}"
+
+
+class _TimeOffset(_Hypothesis):
+    """One sensor's clock: its channels' lags behind the twin, less the lag common to all sensors
+    (a common lag is the twin's phase, not a clock)."""
+
+    effect = "sensor_time_offset"
+
+    def __init__(self, ws, base, sensor, lags):
+        super().__init__(ws, base)
+        self.sensor, self.lags = sensor, lags
+
+    def channels(self, c):
+        return channel_group(c) == self.sensor
+
+    def fit(self, names):
+        ws, v = self.ws, self.base
+        own, common = [], []
+        for n in names:
+            for c, item in ws.lags(v, n).items():
+                (own if channel_group(c) == self.sensor else common).append(item)
+        if not own or not common:
+            return None
+
+        def wmean(items):
+            x = np.array([i[0] for i in items])
+            w = 1 / np.array([i[1] for i in items]) ** 2
+            m = float(np.sum(w * x) / np.sum(w))
+            # trial-to-trial scatter, not the optimistic per-channel errors, sets the uncertainty
+            by_trial = {}
+            for lag, _, n in items:
+                by_trial.setdefault(n, []).append(lag)
+            tm = np.array([np.median(v) for v in by_trial.values()])
+            se = float(np.std(tm, ddof=1) / math.sqrt(tm.size)) if tm.size > 1 else math.sqrt(1 / np.sum(w))
+            return m, max(se, math.sqrt(1 / np.sum(w)))
+        mo, so = wmean(own)
+        mc_med = float(np.median([i[0] for i in common]))
+        mc, sc = wmean(common)
+        off = mo - mc_med
+        sd = math.hypot(so, sc)
+        prior = float(v.model.vessel.sensor_time_offsets.get(self.sensor, 0.0))
+        doc = self._doc({"sensor": self.sensor, "offset_s": off})
+        return _Fit({"sensor": self.sensor, "offset_s": off, "total_offset_s": prior + off,
+                     "common_lag_s": mc_med}, {"offset_s": sd}, doc, abs(off) / sd if sd > 0 else math.nan,
+                    [f"lag common to the other sensors {mc_med:+.3f} s (the twin's own phase; not a clock)"])
+
+    @property
+    def label(self):
+        return f"{self.effect}:{self.sensor}"
+
+
+def _hypotheses(ws: Workspace, base: _Variant, effects) -> list:
+    out = []
+    simple = {"viscous_roll_damping": _Viscous, "gm_error": _GM, "roll_inertia_error": _Inertia,
+              "trapped_fluid": _Wells, "nonlinear_restoring": _Nonlinear, "mooring_stiffness": _Mooring}
+    for e in effects:
+        if e in simple:
+            if e == "nonlinear_restoring" and base.model.vessel.simulation.get("nonlinear"):
+                continue
+            out.append(simple[e](ws, base))
+        elif e == "sensor_lever_arm":
+            pts = {c.rpartition("/")[0] for ch in ws.chan.values() for c in ch if "/acc_" in c}
+            out += [_LeverArm(ws, base, p) for p in sorted(pts) if p in base.model.vessel.points]
+        elif e == "sensor_time_offset":
+            groups = {channel_group(c) for ch in ws.chan.values() for c in ch}
+            out += [_TimeOffset(ws, base, g, None) for g in sorted(groups)]
+    return out
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass
+class Candidate:
+    """One ranked hypothesis of the report (``candidates``)."""
+
+    effect: str
+    score: float
+    evidence: list
+    parameters: dict
+    uncertainty: dict
+    label: str = ""
+    held_out: dict = field(default_factory=dict)  # before/after excess misfit, fold scores
+    eligible: bool = False
+    reasons: list = field(default_factory=list)  # why not kept
+    doc: dict | None = field(default=None, repr=False)
+    round: int = 1
+
+    def to_json(self) -> dict:
+        return _jsonable({"effect": self.effect, "label": self.label or self.effect, "score": self.score,
+                          "evidence": self.evidence, "parameters": self.parameters, "uncertainty": self.uncertainty,
+                          "held_out": self.held_out, "kept": self.eligible, "not_kept_because": self.reasons,
+                          "round": self.round})
+
+
+@dataclass
+class Diagnosis:
+    """What :func:`diagnose` found (the report of :func:`to_report`)."""
+
+    mismatches: list
+    candidates: list
+    selected: list  # Candidate
+    explanation: str
+    fit_before: dict  # channel -> nrmse (rms over trials)
+    fit_after: dict
+    fit_detail: dict
+    updated_doc: dict
+    locate_result: LocateResult
+    runs_before: dict
+    runs_after: dict
+    notes: list
+    weak: list
+    timings: dict
+    database: object = field(default=None, repr=False)  # the twin's hydrodynamic database
+    folds: list = field(default_factory=list)  # [(train names, test names), ...]
+
+    @property
+    def selected_effects(self) -> list:
+        return [c.effect for c in self.selected]
+
+    def to_report(self, *, updated_twin: str | None) -> dict:
+        return _jsonable({
+            "schema": SCHEMA,
+            "mismatches": [m.to_json() for m in self.mismatches],
+            "candidates": [c.to_json() for c in self.candidates],
+            "selected_effects": self.selected_effects,
+            "explanation": self.explanation,
+            "fit": {"before": self.fit_before, "after": self.fit_after, **self.fit_detail},
+            "updated_twin": updated_twin,
+            "weak_conclusions": self.weak,
+            "notes": self.notes,
+            "timings_s": self.timings,
+        })
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    return v
+
+
+def _per_channel(errs: dict) -> dict:
+    acc = {}
+    for (_, c), (e, _) in errs.items():
+        acc.setdefault(c, []).append(e * e)
+    return {c: float(math.sqrt(np.mean(v))) for c, v in sorted(acc.items())}
+
+
+# ----------------------------------------------------------------------------- signatures (evidence)
+def _signature_evidence(effect: str, lr: LocateResult, fit: _Fit | None, label: str) -> list:
+    """Plain-words evidence from the mismatch map for an effect's documented signature."""
+    ev = []
+    sig = [m for m in lr.mismatches if m.significant]
+
+    def fmt(ms, n=3):
+        return "; ".join(f"{m.trial or 'all trials'} {m.channel} {m.metric} {m.value:.4g} (+-{m.uncertainty:.2g})"
+                         for m in ms[:n])
+    pr = [m for m in lr.select(metric="period_ratio", channel="roll")]
+    dd = [m for m in lr.select(metric="damping_diff", channel="roll")]
+    at = [m for m in lr.select(metric="amplitude_trend", channel="roll")]
+    gain_trend = [m for m in at if m.regime == "all"]
+    decay_trend = [m for m in at if m.regime != "all"]
+    tails = [m for m in lr.select(metric="tail", channel="roll")]
+    if effect in ("gm_error", "roll_inertia_error", "nonlinear_restoring", "trapped_fluid") and pr:
+        vals = [m.value for m in pr]
+        ev.append(f"roll decay period ratio recorded/twin {', '.join(f'{v:.4f}' for v in vals)} over "
+                  f"{', '.join(m.regime for m in pr)} ({sum(m.significant for m in pr)} of {len(pr)} significant)")
+    if effect in ("viscous_roll_damping", "trapped_fluid") and dd:
+        ev.append("roll damping ratio recorded minus twin " + ", ".join(f"{m.value:+.4f} ({m.regime})" for m in dd))
+    if effect in ("viscous_roll_damping", "nonlinear_restoring") and decay_trend:
+        s = [m for m in decay_trend if m.significant]
+        ev.append(f"recorded decay damping grows with amplitude in {len(s)} of {len(decay_trend)} decays"
+                  + (f" ({fmt(s)})" if s else ""))
+    if effect in ("viscous_roll_damping", "nonlinear_restoring") and gain_trend:
+        g = gain_trend[0]
+        word = "falls" if g.value < 0 else "grows"
+        ev.append(f"roll gain ratio recorded/twin {word} with the wave level: power-law slope {g.value:+.3f} "
+                  f"(+-{g.uncertainty:.2g}){'' if g.significant else ', not significant'}")
+    if effect == "nonlinear_restoring" and tails:
+        s = [m for m in tails if m.significant]
+        ev.append(f"roll amplitudes non-Rayleigh (twin Rayleigh) in {len(s)} of {len(tails)} wave trials")
+    if effect == "sensor_lever_arm" and fit is not None:
+        pt = fit.params.get("point")
+        own = [m for m in sig if m.channel.startswith(f"{pt}/acc_") and m.metric in ("nrmse", "gain_ratio")]
+        gyro = [m for m in sig if m.channel.startswith(f"{pt}/gyro_")]
+        ev.append(f"{len(own)} significant acceleration mismatches at {pt}, {len(gyro)} on its rates")
+    if effect == "sensor_time_offset" and fit is not None:
+        g = fit.params.get("sensor")
+        lags = [m for m in lr.select(metric="lag_s") if channel_group(m.channel) == g]
+        if lags:
+            ev.append(f"lag of {g}'s channels behind the twin: median {np.median([m.value for m in lags]):+.3f} s "
+                      f"over {len(lags)} channel-trials (common lag {fit.params.get('common_lag_s', 0):+.3f} s)")
+    if fit is not None:
+        ev += fit.notes
+    return ev
+
+
+_SEPARATE = {
+    frozenset({"gm_error", "roll_inertia_error"}):
+        "decays alone cannot separate a KG error from a radius-of-gyration error (both only move the roll period); "
+        "an inclining test (static heel under a known moment) measures GM directly, and a white-noise or "
+        "irregular-wave trial separates them through the roll gain below resonance (which scales with 1/GM and "
+        "does not depend on the inertia)",
+    frozenset({"viscous_roll_damping", "trapped_fluid"}):
+        "decays at more initial heels separate them: quadratic damping leaves the natural period unchanged and "
+        "grows linearly with amplitude, well fluid moves the period",
+    frozenset({"viscous_roll_damping", "nonlinear_restoring"}):
+        "irregular seas at two or more Hs separate them: the resonant roll per unit wave falls with the sea state "
+        "under viscous damping and grows under stiffening restoring",
+}
+
+
+def _separating_test(a: str, b: str) -> str:
+    return _SEPARATE.get(frozenset({a, b}), "a trial that excites the two effects differently (another amplitude "
+                                            "or frequency range) would separate them")
+
+
+# ----------------------------------------------------------------------------- the procedure
+def _folds(trials: list) -> list[tuple[list, list]]:
+    """Two-fold split across trials, alternating within each kind sorted by amplitude/sea state."""
+    by_kind = {}
+    for tr in trials:
+        key = "decay" if tr.kind == "decay" else "wave"
+        by_kind.setdefault(key, []).append(tr)
+    a, b = [], []
+    for lst in by_kind.values():
+        lst = sorted(lst, key=lambda t: (float(t.meta.get("initial_roll_deg") or t.meta.get("hs_m") or 0.0), t.name))
+        for i, tr in enumerate(lst):
+            (a if i % 2 == 0 else b).append(tr.name)
+    if not a or not b:
+        return []
+    return [(a, b), (b, a)]
+
+
+def _evaluate(ws: Workspace, hyp, folds, base: _Variant) -> tuple[list, dict, list]:
+    """Cross-validated score of a hypothesis: fitted on one fold, scored on the other."""
+    notes, fits = [], []
+    before_h = after_h = after_all_h = before_all_h = 0.0
+    fold_scores = []
+    for train, test in folds:
+        try:
+            f = hyp.fit(train)
+        except (VtwinError, EffectError) as e:
+            notes.append(f"fit on {', '.join(train)} failed: {e}")
+            f = None
+        if f is None:
+            return [], {}, notes + [f"no usable data for it in {', '.join(train)}"]
+        vb, va = base, ws.variant(f.doc)
+        eb, ea = ws.errors(vb, test, bands=True), ws.errors(va, test, bands=True)
+        b, a = _excess(eb, hyp.channels)[0], _excess(ea, hyp.channels)[0]
+        before_h += b
+        after_h += a
+        before_all_h += _excess(eb)[0]
+        after_all_h += _excess(ea)[0]
+        fold_scores.append(1 - a / b if b > 0 else 0.0)
+        fits.append(f)
+    score = 1 - after_h / before_h if before_h > 0 else 0.0
+    _, mean_e, mean_f, n = _excess(ws.errors(base, [n for _, t in folds for n in t], bands=True), hyp.channels)
+    held = {"score": score, "fold_scores": fold_scores, "fold_parameters": [f.params for f in fits],
+            "excess_before": before_h, "excess_after": after_h, "all_channels_excess_before": before_all_h,
+            "all_channels_excess_after": after_all_h, "channels": n, "mean_nrmse_before": mean_e,
+            "mean_noise_floor": mean_f}
+    return fits, held, notes
+
+
+def _with_fold_scatter(unc: dict, fold_params: list) -> dict:
+    """Uncertainties no smaller than the scatter of the two folds' estimates (half their difference:
+    the standard deviation of the mean of two), which also holds what the residual-based errors miss
+    (model error common to neighbouring samples, start states)."""
+    out = dict(unc)
+    if len(fold_params) != 2:
+        return out
+    a, b = fold_params
+    for k, u in unc.items():
+        va, vb = a.get(k), b.get(k)
+        if isinstance(u, (int, float)) and isinstance(va, (int, float)) and isinstance(vb, (int, float)):
+            out[k] = max(float(u), 0.5 * abs(float(va) - float(vb)))
+        elif isinstance(u, list) and isinstance(va, list) and isinstance(vb, list):
+            out[k] = [max(float(x), 0.5 * abs(float(p) - float(q))) for x, p, q in zip(u, va, vb)]
+    return out
+
+
+def _reasons(held: dict, fits: list, opts: DiagnoseOptions) -> list:
+    """Why a hypothesis does not earn its keep (empty: it does), by the selection rule."""
+    reasons = []
+    if held["score"] < opts.min_score:
+        reasons.append(f"removes {100 * held['score']:.1f} % of the held-out misfit of its channels "
+                       f"(< {100 * opts.min_score:.0f} %)")
+    z = [f.null_sigma for f in fits if math.isfinite(f.null_sigma)]
+    if z and min(z) < opts.n_sigma:
+        reasons.append(f"its parameter is {min(z):.1f} standard deviations from no change in a fold (< {opts.n_sigma:g})")
+    if held["all_channels_excess_after"] > held["all_channels_excess_before"] * 1.001:
+        reasons.append("the held-out misfit over all channels grows")
+    if not (held["mean_nrmse_before"] - held["mean_noise_floor"] >= opts.min_excess):
+        reasons.append(f"the twin's misfit on its channels is at noise level (mean nrmse "
+                       f"{held['mean_nrmse_before']:.3f}, noise floor {held['mean_noise_floor']:.3f})")
+    return reasons
+
+
+def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions | None = None,
+             progress=None) -> Diagnosis:
+    """Locate, explain, model and fit (module docstring).
+
+    Parameters
+    ----------
+    doc : dict
+        The twin's vessel-file YAML document.
+    trials : list of TrialData
+        The recordings (any mix of decays and wave trials; any subset of channels).
+    base_dir : pathlib.Path, optional
+        Directory relative paths in the vessel file refer to.
+    options : DiagnoseOptions
+    progress : callable(str), optional
+        Called with a line per step.
+
+    Returns
+    -------
+    Diagnosis
+
+    Raises
+    ------
+    DiagnoseError
+        No trial could be replayed.
+    """
+    opts = options or DiagnoseOptions()
+    say = progress or (lambda s: None)
+    t0 = time.perf_counter()
+    notes, weak = [], []
+    if not trials:
+        raise DiagnoseError("no recordings given: pass one or more recording directories")
+    ws = Workspace(doc, trials, base_dir=base_dir, options=opts)
+    base = ws.base
+    # 1. locate
+    lr = locate(base.model, base.ds, trials, n_sigma=opts.n_sigma, skip_s=opts.skip_s)
+    usable = [tr for tr in trials if tr.name in lr.runs]
+    for tr in usable:
+        ws._runs[(base.text, tr.name)] = lr.runs[tr.name]
+    notes += lr.notes
+    if not usable:
+        raise DiagnoseError("no trial could be replayed by the twin: " + "; ".join(lr.notes[:5]))
+    ws.trials = {t.name: t for t in usable}
+    ws.chan = {k: v for k, v in ws.chan.items() if k in ws.trials}
+    names = [t.name for t in usable]
+    # the search (fits and cross-validation) runs on at most search_max_s of each wave trial; the
+    # before/after figures on the whole records
+    search = {}
+    for tr in usable:
+        t = np.asarray(tr.t_s, float)
+        skip = opts.skip_s if opts.skip_s is not None else min(0.2 * (t[-1] - t[0]), 120.0)
+        if tr.kind != "decay" and t[-1] - t[0] > skip + opts.search_max_s * 1.05:
+            short = slice_trial(tr, t[0], t[0] + skip + opts.search_max_s, f"{tr.name}[search]")
+            ws.trials[short.name] = short
+            ws.chan[short.name] = ws._channels(short)
+            search[tr.name] = short
+    t_locate = time.perf_counter() - t0
+    say(f"located: {len(lr.mismatches)} comparisons, {sum(m.significant for m in lr.mismatches)} significant "
+        f"({t_locate:.1f} s)")
+    search_names = [search[n].name if n in search else n for n in names]
+    folds = _folds([search.get(tr.name, tr) for tr in usable])
+    if search:
+        notes.append(f"searched on the first {opts.search_max_s:g} s of {', '.join(search)} (after the first "
+                     "skip_s); the before/after figures use the whole records")
+    if not folds:  # one trial (or one kind with one trial): its two halves
+        halves = [h for tr in usable for h in split_trial(tr)]
+        ws.trials.update({h.name: h for h in halves})
+        for h in halves:
+            ws.chan[h.name] = ws._channels(h)
+        folds = [([halves[0].name], [halves[1].name]), ([halves[1].name], [halves[0].name])]
+        weak.append("one trial only: cross-validated on its two halves; the conclusions rest on one record")
+    if not any(t.kind == "decay" for t in usable):
+        weak.append("no decay test: natural period and damping come from the wave trials only; gm_error and "
+                    "roll_inertia_error, and damping against amplitude, are weakly separated")
+    if not any(t.kind != "decay" for t in usable):
+        weak.append("no wave trial: forced response (gain against frequency and sea state, Rayleigh tails) was "
+                    "not compared; gm_error and roll_inertia_error cannot be separated from decays")
+    if sum(t.kind != "decay" for t in usable) < 2:
+        weak.append("fewer than two wave trials: the trend of the response with the sea state is unknown")
+    if not any(t.pose6 is not None for t in usable):
+        weak.append("no pose recorded: decays are analysed through the IMUs only; decay periods were not compared")
+    # 2.-3. explain, model, fit (greedy rounds)
+    candidates, selected = [], []
+    current = base
+    excluded = set()
+    round1 = {}
+    for rnd in range(1, opts.max_effects + 1):
+        hyps = _hypotheses(ws, current, opts.effects)
+        round_c = []
+        for h in hyps:
+            label = getattr(h, "label", h.effect)
+            if label in excluded:
+                continue
+            why = h.applicable()
+            if why:
+                if rnd == 1:
+                    round_c.append(Candidate(h.effect, 0.0, [f"not applicable: {why}"], {}, {}, label=label,
+                                             reasons=[why], round=rnd))
+                continue
+            if rnd > 1 and round1.get(label, 0.0) < opts.min_round1_score:
+                continue  # explained nothing before the first effect was added: not tried again
+            ts = time.perf_counter()
+            fits, held, fnotes = _evaluate(ws, h, folds, current)
+            notes += [f"{label}: {n}" for n in fnotes]
+            if not fits:
+                continue
+            reasons = _reasons(held, fits, opts)
+            fit = fits[0]
+            if not reasons:  # kept: final parameters from all trials
+                try:
+                    fit = h.fit(search_names) or fit
+                except (VtwinError, EffectError) as e:
+                    reasons.append(f"fit on all trials failed: {e}")
+                fit.uncertainty = _with_fold_scatter(fit.uncertainty, [f.params for f in fits])
+            else:
+                fit.notes = fit.notes + [f"parameters from the fit on {', '.join(folds[0][0])} only (not kept)"]
+            c = Candidate(h.effect, float(held["score"]), _signature_evidence(h.effect, lr, fit, label),
+                          fit.params, fit.uncertainty, label=label, held_out=held, doc=fit.doc, round=rnd,
+                          eligible=not reasons, reasons=reasons)
+            if rnd == 1:
+                round1[label] = c.score
+            round_c.append(c)
+            say(f"round {rnd}: {label}: score {c.score:+.3f}{'' if c.eligible else ' (not kept)'} "
+                f"({time.perf_counter() - ts:.1f} s)")
+        round_c.sort(key=lambda c: (c.eligible, c.score), reverse=True)
+        candidates += round_c
+        best = next((c for c in round_c if c.eligible), None)
+        if best is None:
+            break
+        selected.append(best)
+        excluded.add(best.label)
+        current = ws.variant(best.doc)
+        if rnd == opts.max_effects:
+            break
+    candidates.sort(key=lambda c: (c.round, -int(c.eligible), -c.score))
+    # ties in the first round
+    first = [c for c in candidates if c.round == 1 and c.eligible]
+    ties = [c for c in first[1:] if first and first[0].score - c.score < opts.tie_margin]
+    # 4. before/after
+    eb, ea = ws.errors(base, names), ws.errors(current, names)
+    fit_before, fit_after = _per_channel(eb), _per_channel(ea)
+    detail = {"excess_before": _excess(ws.errors(base, names, bands=True))[0],
+              "excess_after": _excess(ws.errors(current, names, bands=True))[0], "channels": len(fit_before),
+              "per_trial_before": {f"{n}/{c}": e for (n, c), (e, _) in eb.items()},
+              "per_trial_after": {f"{n}/{c}": e for (n, c), (e, _) in ea.items()},
+              "held_out": {c.label: {"before": c.held_out.get("excess_before"), "after": c.held_out.get("excess_after"),
+                                     "score": c.score} for c in selected}}
+    runs_after = {n: ws.run(current, n) for n in names}
+    runs_before = {n: ws.run(base, n) for n in names}
+    expl = _explanation(selected, ties, candidates, weak)
+    timings = {"locate": t_locate, "total": time.perf_counter() - t0, "replays": ws.replays}
+    notes += ws.notes
+    return Diagnosis(lr.mismatches, candidates, selected, expl, fit_before, fit_after, detail, current.doc, lr,
+                     runs_before, runs_after, notes, weak, timings, database=base.ds, folds=folds)
+
+
+def _fmt_params(c: Candidate) -> str:
+    out = []
+    for k, v in c.parameters.items():
+        u = c.uncertainty.get(k)
+        if isinstance(v, (int, float)) and isinstance(u, (int, float)) and math.isfinite(u):
+            out.append(f"{k} = {v:.4g} +- {u:.2g}")
+        elif isinstance(v, list) and isinstance(u, list):
+            out.append(f"{k} = [{', '.join(f'{a:.3f}' for a in v)}] +- [{', '.join(f'{b:.2g}' for b in u)}]")
+        else:
+            out.append(f"{k} = {v if not isinstance(v, float) else f'{v:.4g}'}")
+    return "; ".join(out)
+
+
+def _explanation(selected, ties, candidates, weak) -> str:
+    if not selected:
+        best = next((c for c in candidates if c.round == 1 and c.parameters), None)
+        s = ("Nothing is missing: the twin explains the recordings within their noise. No effect of the library "
+             "removed enough of the held-out misfit to earn its keep")
+        if best is not None:
+            s += f" (best: {best.label}, {100 * best.score:.1f} %: {'; '.join(best.reasons)})"
+        s += "."
+    else:
+        parts = []
+        for c in selected:
+            e = LIBRARY[c.effect]
+            parts.append(f"The twin left out {e.left_out} [{c.label}]. Fitted: {_fmt_params(c)}. On trials it was "
+                         f"not fitted to it removes {100 * c.score:.0f} % of the twin's excess misfit on the channels "
+                         f"it affects. Evidence: {'; '.join(c.evidence)}.")
+        s = " ".join(parts)
+        for t in ties:
+            s += (f" {t.label} explains the held-out data nearly as well ({100 * t.score:.0f} % against "
+                  f"{100 * selected[0].score:.0f} %): the data do not separate it from {selected[0].label}; "
+                  f"{_separating_test(selected[0].effect, t.effect)}.")
+    if weak:
+        s += " Weak for lack of data: " + "; ".join(weak) + "."
+    return s
