@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from vtwin.errors import VtwinError
@@ -108,6 +109,9 @@ def main(argv=None) -> int:
                    help="share of the held-out misfit an effect must remove to be kept (default 0.2)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-rrd", action="store_true", help="skip the .rrd file")
+    p.add_argument("--rrd-rate-hz", type=float, default=5.0,
+                   help="samples per second kept in the .rrd (default 5: wave-frequency motions stay resolved; "
+                        "a 30 min campaign at 20 Hz is ~400 MB, at 5 Hz ~100 MB)")
     p.add_argument("--no-baseline", action="store_true", help="skip the PySINDy baseline")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
@@ -160,6 +164,10 @@ def _run(a, say) -> int:
             rb, ra = diag.runs_before[tr.name], diag.runs_after[tr.name]
             series = {"recorded": {}, "before": {}, "after": {}}
             for c, (t, y) in recorded_channels(tr).items():
+                t, y = np.asarray(t, float), np.asarray(y, float)
+                if t.size > 1 and a.rrd_rate_hz > 0:
+                    k = max(1, int(round(1.0 / (a.rrd_rate_hz * float(np.median(np.diff(t)))))))
+                    t, y = t[::k], y[::k]
                 try:
                     series["before"][c] = (t, rb.channel(c, t))
                     series["after"][c] = (t, ra.channel(c, t))

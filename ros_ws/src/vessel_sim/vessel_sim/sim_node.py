@@ -50,7 +50,8 @@ class VesselSimNode(Node):
         p("n_components", d.n_components, int_param("wave components of the irregular sea", 10, 5000))
         p("rate_hz", 20.0, float_param("publication rate of every topic, Hz", 1.0, 200.0, read_only=True))
         p("real_time_factor", 1.0, float_param("simulated s per wall s (0: as fast as possible)", 0.0, 1000.0))
-        p("nonlinear", False, text_param("nonlinear hydrostatics and Froude-Krylov (slower)", read_only=True))
+        p("nonlinear", False, text_param("nonlinear hydrostatics and Froude-Krylov (slower); false: as the vessel "
+                                         "file's simulation.nonlinear", read_only=True))
         p("duration_s", 0.0, float_param("simulated duration, s (0: unlimited)", 0.0, 1.0e7, read_only=True))
         p("ramp_s", 20.0, float_param("ramp-in of the first sea state, s", 0.0, 600.0, read_only=True))
         p("use_sim_clock", True, text_param("publish /clock and stamp in simulation time (False: wall-clock "
@@ -76,7 +77,7 @@ class VesselSimNode(Node):
         dur = float(gp("duration_s").value)
         self.sea = self._sea_from_params({})
         self.twin = LiveTwin(self.model, self.ds, self.sea, rate_hz=float(gp("rate_hz").value),
-                             nonlinear=bool(gp("nonlinear").value), ramp_s=float(gp("ramp_s").value),
+                             nonlinear=True if bool(gp("nonlinear").value) else None, ramp_s=float(gp("ramp_s").value),
                              duration_s=dur if dur > 0 else None)
         self.exit_when_done = bool(gp("exit_when_done").value)
         self.points = list(self.model.vessel.points)

@@ -33,8 +33,10 @@ Selection rule (a hypothesis is kept when all hold):
 * its parameter differs from "no change" by more than ``n_sigma`` standard deviations (where it
   has one);
 * the held-out misfit over *all* channels does not grow;
-* the twin's excess misfit on those channels was not at noise level: mean ``e`` above the mean
-  floor by ``min_excess`` (default 0.05).
+* the twin's misfit on those channels was not at noise level: mean ``e`` at least ``1 + min_excess``
+  times the mean floor (default 1.1);
+* a sensor effect singles out its sensor: the same correction at any other sensor removes less than
+  half as much (else the cause is common to the sensors: physics, not a sensor).
 
 Two hypotheses whose scores differ by less than ``tie_margin`` both stay in the explanation, with
 the test that would separate them.
@@ -78,7 +80,7 @@ class DiagnoseOptions:
     """Thresholds of the selection rule (module docstring) and run settings."""
 
     min_score: float = 0.2
-    min_excess: float = 0.05
+    min_excess: float = 0.1  # the twin's mean nrmse on the channels must exceed the noise floor by 10 %
     n_sigma: float = 2.0
     tie_margin: float = 0.05
     informative_floor: float = 0.2
@@ -148,6 +150,7 @@ class Workspace:
         self._runs: dict = {}
         self._errs: dict = {}
         self._lags: dict = {}
+        self._dyn: dict = {}
         self.notes: list = []
         self.replays = 0
         self.base = self.variant(doc)
@@ -172,8 +175,17 @@ class Workspace:
     def run(self, v: _Variant, name: str):
         key = (v.text, name)
         r = self._runs.get(key)
-        if r is None:
-            r = self._runs[key] = replay_twin(v.model, v.ds, self.trials[name], twin=v.td)
+        if r is None:  # a variant that changes only the sensors (positions, clocks) shares the motions
+            dyn = {k: x for k, x in v.doc.items() if k not in ("points", "sensors")}
+            dkey = (yaml.safe_dump(dyn, sort_keys=True), name)
+            shared = self._dyn.get(dkey)
+            if shared is not None:
+                r = self._runs[key] = shared.with_model(v.model)
+                return r
+            # the recordings' pose is the motion of the point the twin's original file calls the CoG
+            r = self._runs[key] = replay_twin(v.model, v.ds, self.trials[name], twin=v.td,
+                                              pose_point_m=self.base.model.vessel.loading.cog)
+            self._dyn[dkey] = r
             self.replays += 1
         return r
 
@@ -525,19 +537,19 @@ class _GM(_Hypothesis):
             return self._doc({"kg_offset_m": float(np.atleast_1d(x)[0])})
         decays = _roll_decays(ws, names)
         notes = []
-        if decays:  # T ~ 1/sqrt(GM): GM_true = GM_twin / r^2; two secant refinements on the replayed decays
+        if decays:  # T ~ 1/sqrt(GM): GM_true = GM_twin / r^2, refined on the replayed decays
             d = 0.0
             r, r_se = _mean_ratio(_decay_figures(ws, self.base, decays))
-            for _ in range(3):
+            for k in range(3):
                 gm = gm0 - d
-                d_new = d + gm * (1.0 - 1.0 / r**2)
-                d = float(np.clip(d_new, -0.5 * gm0, 0.9 * gm0))
+                step = gm * (1.0 - 1.0 / r**2)
+                if k and abs(step) < max(1e-4 * gm0, 0.25 * 2.0 * gm0 * r_se):
+                    break  # below a quarter of the standard deviation: another replay would not change it
+                d = float(np.clip(d + step, -0.5 * gm0, 0.9 * gm0))
                 figs = _decay_figures(ws, ws.variant(make(d)), decays)
                 if not figs:
                     break
                 r, _ = _mean_ratio(figs)
-                if abs(r - 1.0) < 0.2 * r_se:
-                    break
             sd = 2.0 * (gm0 - d) * r_se  # dGM/dr = -2 GM / r^3, r ~ 1
             notes.append(f"from {len(decays)} roll decays: period ratio {r:.4f} after the fit")
         else:
@@ -695,21 +707,44 @@ class _LeverArm(_Hypothesis):
         if not rows:
             return None
         A, y = np.vstack(rows), np.concatenate(rhs)
-        dr, *_ = np.linalg.lstsq(A, y, rcond=None)
-        res = y - A @ dr
-        s2 = float(res @ res) / max(y.size - 3, 1)
-        r1 = float(np.dot(res[:-1], res[1:]) / max(float(res @ res), 1e-300))
-        r1 = min(max(r1, 0.0), 0.999)
+        n_sigma = self.ws.opts.n_sigma
+
+        def solve(cols):
+            dr = np.zeros(3)
+            if not cols:
+                return dr, np.zeros((3, 3)), 1.0
+            Ak = A[:, cols]
+            sol, *_ = np.linalg.lstsq(Ak, y, rcond=None)
+            dr[cols] = sol
+            res = y - A @ dr
+            s2 = float(res @ res) / max(y.size - len(cols), 1)
+            r1 = float(np.dot(res[:-1], res[1:]) / max(float(res @ res), 1e-300))
+            r1 = min(max(r1, 0.0), 0.999)
+            cov = np.zeros((3, 3))
+            cov[np.ix_(cols, cols)] = s2 * np.linalg.inv(Ak.T @ Ak) * (1 + r1) / (1 - r1)
+            return dr, cov, r1
         try:
-            cov = s2 * np.linalg.inv(A.T @ A) * (1 + r1) / (1 - r1)
+            cols = [0, 1, 2]
+            dr, cov, _ = solve(cols)
+            sd_full = np.sqrt(np.clip(np.diag(cov), 0, None))
+            # an axis the trials do not resolve (|dr| < n_sigma sd) is left as the file has it: moving it by
+            # an estimate that is mostly noise would worsen held-out data
+            cols = [k for k in cols if abs(dr[k]) >= n_sigma * sd_full[k]]
+            if len(cols) < 3:
+                dr, cov, _ = solve(cols)
         except np.linalg.LinAlgError:
             return None
-        sd = np.sqrt(np.clip(np.diag(cov), 0, None))
-        z = float(np.sqrt(dr @ np.linalg.solve(cov, dr)))  # Mahalanobis distance from "no offset"
-        p = {"point": self.point, "offset_m": [float(x) for x in dr], "distance_m": float(np.linalg.norm(dr))}
+        sd = np.where(np.isin(np.arange(3), cols), np.sqrt(np.clip(np.diag(cov), 0, None)), sd_full)
+        z = float(np.sqrt(dr[cols] @ np.linalg.solve(cov[np.ix_(cols, cols)], dr[cols]))) if cols else 0.0
+        p = {"point": self.point, "offset_m": [float(x) for x in dr], "distance_m": float(np.linalg.norm(dr)),
+             "axes_fitted": ["xyz"[k] for k in cols]}
+        notes = [f"rates of {self.point} are unaffected by its position (rigid body): they check the CoG motion"]
+        unres = [("xyz"[k], float(sd_full[k])) for k in range(3) if k not in cols]
+        if unres:
+            notes.append("not resolved by these trials, left as the vessel file has it: "
+                         + ", ".join(f"{ax} (sd {v:.2g} m)" for ax, v in unres))
         return _Fit(p, {"offset_m": [float(x) for x in sd]}, self._doc({"point": self.point, "offset_m": dr.tolist()}),
-                    z / math.sqrt(3.0) * math.sqrt(3.0) / 1.0 if math.isfinite(z) else math.nan,
-                    [f"rates of {self.point} are unaffected by its position (rigid body): they check the CoG motion"])
+                    z if math.isfinite(z) else math.nan, notes)
 
     @property
     def label(self):
@@ -1013,7 +1048,7 @@ def _reasons(held: dict, fits: list, opts: DiagnoseOptions) -> list:
         reasons.append(f"its parameter is {min(z):.1f} standard deviations from no change in a fold (< {opts.n_sigma:g})")
     if held["all_channels_excess_after"] > held["all_channels_excess_before"] * 1.001:
         reasons.append("the held-out misfit over all channels grows")
-    if not (held["mean_nrmse_before"] - held["mean_noise_floor"] >= opts.min_excess):
+    if not (held["mean_nrmse_before"] >= (1.0 + opts.min_excess) * held["mean_noise_floor"]):
         reasons.append(f"the twin's misfit on its channels is at noise level (mean nrmse "
                        f"{held['mean_nrmse_before']:.3f}, noise floor {held['mean_noise_floor']:.3f})")
     return reasons
@@ -1057,6 +1092,8 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
     usable = [tr for tr in trials if tr.name in lr.runs]
     for tr in usable:
         ws._runs[(base.text, tr.name)] = lr.runs[tr.name]
+        dyn = {k: x for k, x in base.doc.items() if k not in ("points", "sensors")}
+        ws._dyn[(yaml.safe_dump(dyn, sort_keys=True), tr.name)] = lr.runs[tr.name]
     notes += lr.notes
     if not usable:
         raise DiagnoseError("no trial could be replayed by the twin: " + "; ".join(lr.notes[:5]))
@@ -1142,6 +1179,7 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
             round_c.append(c)
             say(f"round {rnd}: {label}: score {c.score:+.3f}{'' if c.eligible else ' (not kept)'} "
                 f"({time.perf_counter() - ts:.1f} s)")
+        _exclusive(round_c)
         round_c.sort(key=lambda c: (c.eligible, c.score), reverse=True)
         candidates += round_c
         best = next((c for c in round_c if c.eligible), None)
@@ -1172,6 +1210,24 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
     notes += ws.notes
     return Diagnosis(lr.mismatches, candidates, selected, expl, fit_before, fit_after, detail, current.doc, lr,
                      runs_before, runs_after, notes, weak, timings, database=base.ds, folds=folds)
+
+
+def _exclusive(cands: list) -> None:
+    """A sensor effect must single out its sensor: one IMU off (or late) while the others agree.  When the
+    same correction at another sensor removes at least half as much misfit, the cause is common to the
+    sensors (the physics), and no sensor candidate of that kind is kept."""
+    for kind in ("sensor_lever_arm", "sensor_time_offset"):
+        group = sorted((c for c in cands if c.effect == kind and c.held_out), key=lambda c: -c.score)
+        if len(group) < 2:
+            continue
+        top, second = group[0], group[1]
+        if second.score >= 0.5 * top.score and top.score > 0:
+            for c in group:
+                if c.eligible or c.score >= 0.5 * top.score:
+                    c.reasons.append(f"not specific to one sensor: the same correction at {second.label if c is top else top.label} "
+                                     f"removes {100 * (second.score if c is top else top.score):.0f} % (the cause is "
+                                     "common to the sensors)")
+                    c.eligible = False
 
 
 def _fmt_params(c: Candidate) -> str:

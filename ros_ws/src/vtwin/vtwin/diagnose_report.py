@@ -23,9 +23,10 @@ import yaml
 
 from . import DOF_NAMES
 from .errors import VtwinError
+from .diagnose import _jsonable
 from .locate import TrialData
 
-__all__ = ["prepare_trials", "sindy_comparison", "write_outputs", "MIN_DECAY_CYCLES", "MIN_WAVE_RECORD_S"]
+__all__ = ["prepare_trials", "froude_to_full_scale", "sindy_comparison", "write_outputs", "MIN_DECAY_CYCLES", "MIN_WAVE_RECORD_S"]
 
 ROLL = DOF_NAMES.index("roll")
 MIN_DECAY_CYCLES = 3  # extremes needed for a period and a decrement
@@ -66,8 +67,57 @@ def _clean_series(t, arrays, what: str, notes: list):
     return t, arrays
 
 
+def _scale_ratio(meta: dict) -> float | None:
+    """Froude scale ratio (lambda = full / model) of a model-scale trial, None for full scale.
+
+    ``/trial`` says ``scale: full`` (default), or ``scale: model`` with ``scale_ratio: 35``, or
+    ``scale: "1:35"``."""
+    sc = meta.get("scale", "full")
+    if sc in (None, "full", "full_scale"):
+        return None
+    if isinstance(sc, str) and ":" in sc:
+        a, _, b = sc.partition(":")
+        try:
+            lam = float(b) / float(a)
+        except ValueError:
+            lam = math.nan
+    elif sc in ("model", "model_scale"):
+        lam = float(meta.get("scale_ratio", math.nan))
+    else:
+        raise VtwinError(f"trial {meta.get('trial', '?')}: /trial scale {sc!r} is not 'full', 'model' (with "
+                         "scale_ratio) or '1:N'")
+    if not (math.isfinite(lam) and lam > 0):
+        raise VtwinError(f"trial {meta.get('trial', '?')}: a model-scale trial needs /trial scale_ratio "
+                         "(full / model, e.g. 35) or scale '1:35'")
+    return lam
+
+
+def froude_to_full_scale(tr: TrialData, lam: float) -> TrialData:
+    """A model-scale trial at full scale by Froude similarity: lengths x lam, times x sqrt(lam), angles
+    and accelerations unchanged, angular rates / sqrt(lam)."""
+    ts = math.sqrt(lam)
+    pose = None
+    if tr.pose6 is not None:
+        pose = np.asarray(tr.pose6, float).copy()
+        pose[:, :3] *= lam
+    imu = {p: (np.asarray(t, float) * ts, np.asarray(f, float), np.asarray(w, float) / ts)
+           for p, (t, f, w) in tr.imu.items()}
+    probes = {p: (np.asarray(t, float) * ts, np.asarray(xy, float) * lam, np.asarray(e, float) * lam)
+              for p, (t, xy, e) in tr.probes.items()}
+    meta = dict(tr.meta, scale="full", froude_scaled_from=f"1:{lam:g}")
+    for k in ("hs_m",):
+        if meta.get(k) is not None:
+            meta[k] = float(meta[k]) * lam
+    for k in ("tp_s", "duration_s"):
+        if meta.get(k) is not None:
+            meta[k] = float(meta[k]) * ts
+    return replace(tr, t_s=np.asarray(tr.t_s, float) * ts, pose6=pose, imu=imu, probes=probes, meta=meta)
+
+
 def prepare_trials(trials: list) -> tuple[list, list, list]:
     """Check and tidy the trials; returns (usable trials, notes, weak-conclusion lines).
+
+    Model-scale trials (``/trial scale``) are Froude-scaled to full scale first.
 
     A trial is dropped (with a note saying what it lacks and what it could still serve for) when it
     has no motion channel, or a decay shorter than three extremes would need.  Wave trials without a
@@ -75,6 +125,10 @@ def prepare_trials(trials: list) -> tuple[list, list, list]:
     """
     out, notes, weak = [], [], []
     for tr in trials:
+        lam = _scale_ratio(tr.meta)
+        if lam is not None:
+            tr = froude_to_full_scale(tr, lam)
+            notes.append(f"{tr.name}: model scale 1:{lam:g}, Froude-scaled to full scale (the twin's)")
         n0 = len(notes)
         t, pose = tr.t_s, tr.pose6
         if pose is not None:
@@ -165,20 +219,6 @@ def sindy_comparison(diag, trials: list, folds: list | None = None) -> dict:
             "implied_effect": res.implied_effect, "nrmse_train": res.nrmse_train, "nrmse_test": res.nrmse_test,
             "physics_guided_nrmse_test": physics, "physics_guided_effects": diag.selected_effects,
             "notes": list(res.notes), "fit_time_s": res.fit_time_s}
-
-
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    return v
 
 
 def _plots(diag, trials: list, out: Path) -> list:

@@ -165,15 +165,16 @@ class LiveTwin:
     model, ds : vessel model and hydrodynamic database
     sea : the initial :class:`SeaStateSetting`
     rate_hz : output sample rate, Hz; the time step is 1/rate_hz divided into steps of at most ``max_dt_s``
-    nonlinear, wells : as :class:`vtwin.timedomain.SimulationOptions`
+    nonlinear, wells : as :class:`vtwin.timedomain.SimulationOptions`; None: the vessel file's
+        ``simulation:`` block, else linear and static wells
     ramp_s : cosine ramp-in of the first sea state, s
     duration_s : run length, s (None: unlimited)
     probes : wave probes name -> (x, y), m (default one probe at the mean CoG)
     chunk_s : simulated time computed per chunk, s
     """
 
-    def __init__(self, model, ds, sea: SeaStateSetting, *, rate_hz: float = 20.0, nonlinear: bool = False,
-                 wells: str = "static", ramp_s: float = 20.0, duration_s: float | None = None,
+    def __init__(self, model, ds, sea: SeaStateSetting, *, rate_hz: float = 20.0, nonlinear: bool | None = None,
+                 wells: str | None = None, ramp_s: float = 20.0, duration_s: float | None = None,
                  probes: dict | None = None, chunk_s: float = 5.0, max_dt_s: float = 0.1):
         if not (math.isfinite(rate_hz) and 0.5 <= rate_hz <= 1000):
             raise ValueError(f"rate_hz = {rate_hz}: must be within [0.5, 1000]")
@@ -185,8 +186,9 @@ class LiveTwin:
         period = 1.0 / self.rate_hz
         self.output_every = max(1, math.ceil(period / max_dt_s - 1e-9))
         self.dt_s = period / self.output_every
-        self.nonlinear = bool(nonlinear)
-        self.wells = wells
+        sim = model.vessel.simulation  # the vessel file's defaults (``simulation:`` block)
+        self.nonlinear = bool(sim.get("nonlinear", False) if nonlinear is None else nonlinear)
+        self.wells = sim.get("wells", "static") if wells is None else wells
         self.duration_s = duration_s
         self.probes = dict({"origin": (0.0, 0.0)} if probes is None else probes)
         self.chunk_steps = max(1, int(round(chunk_s / self.dt_s)))

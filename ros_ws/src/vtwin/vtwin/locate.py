@@ -50,7 +50,7 @@ from . import DOF_NAMES
 from .errors import VtwinError
 from .sysid import (amplitude_dependence, compare_transfer, decay_comparison, default_nperseg, nrmse,
                     rayleigh_tail, time_lag, transfer_function)
-from .timedomain import SimulationOptions, TimeDomainTwin, point_kinematics
+from .timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, rotation_matrices
 from .waves import trial_heading_deg, WaveField
 
 __all__ = ["METRICS", "LocateError", "TrialData", "TwinRun", "Mismatch", "LocateResult", "trial_from_recording",
@@ -180,13 +180,23 @@ class TwinRun:
     model: object = field(repr=False, default=None)
     info: dict = field(default_factory=dict)
     _kin: dict = field(default_factory=dict, repr=False)
+    sim_pose: np.ndarray | None = field(default=None, repr=False)  # pose of the recording's point (sim steps)
+
+    def with_model(self, model) -> "TwinRun":
+        """The same run seen through another model whose dynamics are the same (only the sensors differ:
+        point positions, time offsets): the motions are shared, the channels recomputed."""
+        src = self.sim_x if self.sim_pose is None else self.sim_pose
+        tp = self.t_s - model.vessel.sensor_time_offsets.get("pose", 0.0)
+        pose6 = np.column_stack([np.interp(tp, self.sim_t_s, src[:, i]) for i in range(6)])
+        return replace(self, model=model, pose6=pose6, _kin={})
 
     def channel(self, name: str, t_s) -> np.ndarray:
         """The twin's value of a channel (as :func:`recorded_channels` names them) at times ``t_s``."""
         t_s = np.asarray(t_s, float)
         offsets = self.model.vessel.sensor_time_offsets  # the channel shows at t what happened at t - offset
         if name in DOF_NAMES:
-            return np.interp(t_s - offsets.get("pose", 0.0), self.sim_t_s, self.sim_x[:, DOF_NAMES.index(name)])
+            src = self.sim_x if self.sim_pose is None else self.sim_pose
+            return np.interp(t_s - offsets.get("pose", 0.0), self.sim_t_s, src[:, DOF_NAMES.index(name)])
         point, _, comp = name.rpartition("/")
         kind, _, ax = comp.partition("_")
         if point not in self.model.vessel.points or kind not in ("acc", "gyro") or ax not in _AX:
@@ -252,7 +262,7 @@ def _wave_probe(trial: TrialData):
 
 def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = None, dt_max_s: float = 0.1,
                 warmup_s: float = 300.0, ramp_s: float = 30.0, fit_s: float = 1.0,
-                options: dict | None = None, wave_band_fraction: float = 1e-3) -> TwinRun:
+                options: dict | None = None, wave_band_fraction: float = 1e-3, pose_point_m=None) -> TwinRun:
     """Drive the twin with the trial's own waves, or release it from the trial's initial state.
 
     Parameters
@@ -278,6 +288,11 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
     options : dict, optional
         Further :class:`vtwin.timedomain.SimulationOptions` fields (``nonlinear``, ``wells``, ...);
         the vessel file's ``simulation:`` block gives the defaults.
+    pose_point_m : array_like (3,), optional
+        Body-frame point the recording's pose refers to (default: the model's CoG).  A recording's
+        pose is the motion of the point its own vessel file calls the CoG; when the twin's CoG differs
+        (a KG being fitted), the pose is compared at that point, and a decay's release state is
+        moved from it to the twin's CoG.
     wave_band_fraction : float
         Wave trials: the reconstruction keeps the band where the probe's spectrum (Welch) exceeds this
         fraction of its peak, within the database's range.  Outside it the probe record holds noise and
@@ -300,6 +315,11 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
     dt_rec = float(np.median(np.diff(t)))
     dt = _sim_dt(dt_rec, dt_max_s)
     extra = {**model.vessel.simulation, **(options or {})}  # the vessel file's defaults, then the caller's
+    lever = None  # rest offset of the pose point from the CoG, hydro axes
+    if pose_point_m is not None:
+        off = model.point_offset(np.asarray(pose_point_m, float))
+        if np.linalg.norm(off) > 1e-9:
+            lever = off
     info = {"dt_s": dt, "options": dict(extra)}
     if trial.kind == "decay":
         x0, v0 = np.zeros(6), np.zeros(6)
@@ -311,6 +331,9 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         else:
             raise LocateError(f"decay {trial.name}: neither a pose nor the initial heel (trial initial_roll_deg): "
                               "the twin's release state is unknown")
+        if lever is not None and trial.pose6 is not None:  # the recorded point's displacement -> the CoG's
+            R0 = rotation_matrices(x0[None, 3:6])[0]
+            x0[:3] -= R0 @ lever - lever
         x0 = np.where(model.free, x0, 0.0)
         v0 = np.where(model.free, v0, 0.0)
         opts = SimulationOptions(duration_s=float(t[-1] - t[0]) + dt, dt_s=dt, initial_displacement=tuple(x0),
@@ -338,10 +361,16 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         eta = wf.elevation(t, 0.0, 0.0)
         info.update(probe=pname, warmup_s=warmup_s, variance_kept_fraction=wf.info.get("variance_kept_fraction"),
                     wave_band_rad_s=(lo, hi))
+    sim_pose = res.x
+    if lever is not None:
+        sim_pose = res.x.copy()
+        R = rotation_matrices(res.x[:, 3:6])
+        sim_pose[:, :3] += np.einsum("nij,j->ni", R, lever) - lever
+        info["pose_point_m"] = [float(v) for v in pose_point_m]
     tp_pose = t - model.vessel.sensor_time_offsets.get("pose", 0.0)
-    pose6 = np.column_stack([np.interp(tp_pose, st, res.x[:, i]) for i in range(6)])
+    pose6 = np.column_stack([np.interp(tp_pose, st, sim_pose[:, i]) for i in range(6)])
     return TwinRun(trial=trial.name, t_s=t, pose6=pose6, eta_origin=eta, waves=waves, sim_t_s=st, sim_x=res.x,
-                   sim_v=res.v, sim_a=res.a, model=model, info=info)
+                   sim_v=res.v, sim_a=res.a, model=model, info=info, sim_pose=sim_pose)
 
 
 @dataclass

@@ -1,0 +1,146 @@
+#!/usr/bin/env python3
+"""Run ``vtwin diagnose`` on every concealed-effect campaign and write docs/validation_diagnose.md.
+
+    python scripts/validate_diagnose.py                 # bags/concealed -> bags/diagnosed, docs page
+    python scripts/validate_diagnose.py --jobs 2        # two cases at a time
+    python scripts/validate_diagnose.py --reuse         # rewrite the page from existing reports
+
+The campaigns are made by scripts/make_concealed_bags.py if missing.  The diagnosis gets the
+recording directory and the twin's name only; this script (the examiner) then reads the truth file
+beside each case to score the answer.  Every figure on the page comes from the reports.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _fmt(v, nd=4):
+    if isinstance(v, float):
+        return f"{v:.{nd}g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x, 3) for x in v) + "]"
+    return str(v)
+
+
+def _param_row(effect, truth, cand):
+    """(parameter, concealed, recovered +- sd) of the effect's main parameter."""
+    tp = truth.get("parameters", {})
+    if cand is None:
+        return "-", "-", "-"
+    p, u = cand["parameters"], cand["uncertainty"]
+    if effect == "gm_error":
+        return "kg_offset_m", _fmt(tp.get("kg_offset_m")), f"{_fmt(p['kg_offset_m'])} +- {_fmt(u['kg_offset_m'], 2)}"
+    if effect == "viscous_roll_damping":
+        k = "roll_quadratic_N_m_s2_rad2"
+        return k, _fmt(tp.get(k)), f"{_fmt(p[k])} +- {_fmt(u[k], 2)}"
+    if effect == "trapped_fluid":
+        k = "opening_fraction_of_well_area"
+        return k, _fmt(tp.get(k)), f"{_fmt(p[k])} +- {_fmt(u.get(k), 2)}"
+    if effect == "sensor_lever_arm":
+        return (f"offset_m of {tp.get('point')}", _fmt(tp.get("offset_m")),
+                f"{p.get('point')}: {_fmt(p['offset_m'])} +- {_fmt(u['offset_m'])}")
+    if effect == "sensor_time_offset":
+        return (f"delay of {tp.get('channel')}", _fmt(tp.get("delay_s")),
+                f"{p.get('sensor')}: {_fmt(p['offset_s'])} +- {_fmt(u['offset_s'], 2)} s")
+    return "(none)", "-", "-"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--bags", type=Path, default=ROOT / "bags" / "concealed")
+    ap.add_argument("--out", type=Path, default=ROOT / "bags" / "diagnosed")
+    ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "validation_diagnose.md")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--reuse", action="store_true", help="use existing reports in --out")
+    a = ap.parse_args(argv)
+    if not a.bags.exists() or not any(a.bags.glob("*.truth.json")):
+        subprocess.run([sys.executable, str(ROOT / "scripts" / "make_concealed_bags.py"), "--out", str(a.bags)],
+                       check=True)
+    cases = sorted(p.with_name(p.name[:-len(".truth.json")]) for p in a.bags.glob("*.truth.json"))
+    walls = {}
+
+    def run(case_dir: Path):
+        out = a.out / case_dir.name
+        if a.reuse and (out / "report.json").exists():
+            return
+        vessel = case_dir.name.rsplit("_", 1)[0]
+        t0 = time.perf_counter()
+        subprocess.run([str(ROOT / "vtwin"), "diagnose", "--twin", vessel, "--recorded", str(case_dir), "--out",
+                        str(out), "--quiet"], check=True)
+        walls[case_dir.name] = time.perf_counter() - t0
+    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:
+        list(ex.map(run, cases))
+    rows = []
+    for case_dir in cases:
+        truth = json.loads(case_dir.with_name(case_dir.name + ".truth.json").read_text())
+        rep = json.loads((a.out / case_dir.name / "report.json").read_text())
+        eff = truth["effect"]
+        r1 = [c for c in rep["candidates"] if c["round"] == 1]
+        kept = [c for c in r1 if c["kept"]]
+        rank = next((i + 1 for i, c in enumerate(r1) if c["effect"] == eff), None)
+        cand = next((c for c in r1 if c["effect"] == eff), None)
+        pname, conc, rec = _param_row(eff, truth, cand)
+        fb, fa = rep["fit"]["before"], rep["fit"]["after"]
+        roll = (f"{fb['roll']:.3f} -> {fa['roll']:.3f}" if fb.get("roll") is not None and fa.get("roll") is not None
+                else "-")
+        sb = rep.get("baseline_sindy") or {}
+        sindy = (f"{sb.get('implied_effect', '-')} ({', '.join(f'{k} {v:.3f}' for k, v in (sb.get('nrmse_test') or {}).items() if v is not None)})"
+                 if "implied_effect" in sb else f"failed: {sb.get('error', '-')}")
+        rows.append({"case": truth.get("case", case_dir.name), "dir": case_dir.name, "concealed": eff,
+                     "selected": ", ".join(rep["selected_effects"]) or "none",
+                     "first": kept[0]["label"] if kept else "none", "rank": rank,
+                     "score": cand["score"] if cand else None, "param": pname, "conc": conc, "rec": rec,
+                     "roll": roll, "sindy": sindy, "time": rep.get("timings_s", {}).get("total")})
+    ok = sum(1 for r in rows if (r["selected"].split(", ")[0] == r["concealed"])
+             or (r["concealed"] == "none" and r["selected"] == "none"))
+    lines = [
+        "# Validation: `vtwin diagnose` on concealed-effect campaigns",
+        "",
+        "Generated by `scripts/validate_diagnose.py` from the reports of `vtwin diagnose` on the campaigns of "
+        "`scripts/make_concealed_bags.py` (full mode: roll decays at three heels, a white-noise test and "
+        "irregular seas at three Hs, 1800 s each, 20 Hz, sensor noise and biases).  The tool was given the "
+        "recording directory and the twin's name; the truth files were read afterwards by the script.  Do not "
+        "edit by hand.",
+        "",
+        f"**{ok} of {len(rows)} cases**: the concealed effect is the first effect selected (control: nothing "
+        "selected).",
+        "",
+        "| case | concealed | selected | rank of the concealed effect (round 1) | held-out score | parameter | "
+        "concealed value | recovered (+- sd) | roll nrmse before -> after | PySINDy baseline: implies (test roll "
+        "nrmse) | diagnosis wall time s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        sc = f"{r['score']:.3f}" if r["score"] is not None else "-"
+        tm = f"{r['time']:.0f}" if r["time"] else "-"
+        lines.append(f"| {r['case']} (`{r['dir']}`) | {r['concealed']} | {r['selected']} | {r['rank'] or '-'} | {sc} "
+                     f"| {r['param']} | {r['conc']} | {r['rec']} | {r['roll']} | {r['sindy']} | {tm} |")
+    lines += [
+        "",
+        "Held-out score: the share of the twin's excess misfit (above the noise floor) on the channels the effect "
+        "can change that the effect removes on trials it was not fitted to (two-fold cross-validation across "
+        "trials; `docs/diagnose.md`).  The uncertainties are the Gauss-Newton ones with an AR(1) correction, "
+        "floored by half the difference of the two folds' estimates; compare them with the recovered-minus-"
+        "concealed differences in the table: where the difference is several standard deviations the stated "
+        "uncertainty is optimistic.",
+        "",
+        "The PySINDy column is the generic-discovery baseline on the same roll data (decays and wave trials of one "
+        "fold, tested on the other fold's trials by simulating the identified equation).  A 2-state SINDy model "
+        "cannot hold an extra fluid degree of freedom, a sensor's clock or position, or tell GM from inertia.",
+    ]
+    a.doc.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    print(f"wrote {a.doc}: {ok}/{len(rows)} cases right")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
