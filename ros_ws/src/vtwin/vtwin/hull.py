@@ -245,9 +245,31 @@ def load_mesh_file(hull: MeshFileHull, name="hull") -> PanelMesh:
     return PanelMesh(np.asarray(m.vertices), faces, name)
 
 
+_MESH_CACHE: dict = {}  # (hull, panel size, drafts, name) -> PanelMesh; meshes are never changed in place
+_MESH_CACHE_MAX = 16
+
+
 def hull_mesh(vessel: Vessel, *, panel_size: float | None = None) -> PanelMesh:
-    """Whole-hull mesh of a vessel in the body frame, with the drafts as mesh lines."""
+    """Whole-hull mesh of a vessel in the body frame, with the drafts as mesh lines.
+
+    Cached per hull definition, panel size and drafts (variants of one vessel that differ in KG,
+    damping, wells or points, as the diagnosis builds by the hundred, share one mesh)."""
+    import pickle
+
     ps = panel_size or vessel.hydro.panel_size
+    h = vessel.hull
+    key = (pickle.dumps(h), float(ps), float(vessel.loading.draft_aft), float(vessel.loading.draft_fwd), vessel.name)
+    hit = _MESH_CACHE.get(key)
+    if hit is not None and not isinstance(h, MeshFileHull):
+        return hit
+    m = _hull_mesh(vessel, ps)
+    if len(_MESH_CACHE) >= _MESH_CACHE_MAX:
+        _MESH_CACHE.pop(next(iter(_MESH_CACHE)))
+    _MESH_CACHE[key] = m
+    return m
+
+
+def _hull_mesh(vessel: Vessel, ps: float) -> PanelMesh:
     h = vessel.hull
     if isinstance(h, MeshFileHull):
         m = load_mesh_file(h, vessel.name)

@@ -607,16 +607,21 @@ def locate(model, ds, trials: list, *, n_sigma: float = 2.0, max_lag_s: float = 
                 if c == "roll" and bname == "roll" and math.isfinite(bm.gain_ratio) and bm.gain_ratio > 0:
                     roll_gain.append((float(np.std(eta)), bm.gain_ratio, max(bm.gain_ratio_uncertainty, 1e-12)))
         if "roll" in chans:
+            # 99 surrogates resolve p to 0.01; beyond an hour of 20 Hz record 39 (p to 0.025, still a 5 % test)
+            # keep the cost of a 3 h trial to seconds
+            n_sur = 99 if t.size <= 72000 else 39
             try:
-                rt_r = rayleigh_tail(t, chans["roll"][1])
-                rt_t = rayleigh_tail(t, run.pose6[:, 3])
+                rt_r = rayleigh_tail(t, chans["roll"][1], n_surrogates=n_sur)
+                # the twin's tail matters only when the recording's departs from Rayleigh
+                rt_t = rayleigh_tail(t, run.pose6[:, 3], n_surrogates=n_sur) if rt_r.significant else None
             except VtwinError as e:
                 notes.append(f"{tr.name}/roll: no tail test: {e}")
             else:
                 k = int(np.argmax(rt_r.quantiles))
                 unc = rt_r.ratio_std[k] if rt_r.ratio_std else math.nan
+                sig = bool(rt_r.significant and not rt_t.significant) if rt_t is not None else False
                 out.append(Mismatch("roll", (0.0, math.pi / float(np.median(np.diff(t)))), regime, "tail",
-                                    rt_r.tail_shape, unc, bool(rt_r.significant and not rt_t.significant), tr.name))
+                                    rt_r.tail_shape, unc, sig, tr.name))
     if len(roll_gain) >= 2 and len({g[0] for g in roll_gain}) >= 2:
         try:
             at = amplitude_dependence(roll_gain, n_sigma=n_sigma)
