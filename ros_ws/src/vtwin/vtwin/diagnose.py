@@ -90,7 +90,7 @@ class DiagnoseOptions:
     max_residual_samples: int = 4000  # per channel, for the parameter covariance (subsampled)
     min_round1_score: float = 0.02  # later rounds retry only hypotheses that explained this much in round 1
     min_band_share: float = 0.02  # a wave-trial band counts when it holds this share of the channel's power
-    search_max_s: float = 600.0  # wave trials longer than this (after skip_s) are searched on their start only
+    search_max_s: float = 1200.0  # wave trials longer than this (after skip_s) are searched on their start only
 
 
 def channel_group(channel: str) -> str:
