@@ -57,6 +57,7 @@ import numpy as np
 import yaml
 
 from . import DOF_NAMES
+from .decay import _jsonable
 from .effects import EFFECT_IDS, LIBRARY, EffectError, apply_effect
 from .errors import VtwinError
 from .locate import LocateResult, TrialData, _wave_band, _wave_probe, locate, recorded_channels, replay_twin
@@ -323,9 +324,10 @@ class Workspace:
             self._lags[key] = out
         return out
 
-    def residuals(self, v: _Variant, names, channels=None) -> tuple[np.ndarray, np.ndarray]:
-        """Normalised residual samples (subsampled) and the per-sample weight of the AR(1) correction."""
-        res, wts = [], []
+    def residuals(self, v: _Variant, names, channels=None) -> tuple[np.ndarray, float]:
+        """Normalised residual samples (subsampled to ``max_residual_samples`` per channel) and N / N_eff,
+        the mean over channels of the AR(1) factor (1 + r1) / (1 - r1) (>= 1)."""
+        res, ratios = [], []
         for n in names:
             run = self.run(v, n)
             for c, ch in self.chan[n].items():
@@ -336,34 +338,15 @@ class Workspace:
                 except VtwinError:
                     continue
                 r = (ch["y"] - (yt - yt.mean())) / ch["sd"]
-                step = max(1, r.size // self.opts.max_residual_samples)
-                rs = r[::step]
+                rs = r[::max(1, r.size // self.opts.max_residual_samples)]
                 res.append(rs)
-                wts.append(np.full(rs.size, 1.0))
-        if not res:
-            return np.zeros(0), np.zeros(0)
-        return np.concatenate(res), np.concatenate(wts)
-
-    def n_effective_factor(self, v: _Variant, names, channels=None) -> float:
-        """N / N_eff of the residuals (AR(1) effective sample count), >= 1."""
-        ratios = []
-        for n in names:
-            run = self.run(v, n)
-            for c, ch in self.chan[n].items():
-                if not ch["informative"] or (channels is not None and not channels(c)):
-                    continue
-                try:
-                    yt = run.channel(c, ch["t"])
-                except VtwinError:
-                    continue
-                r = ch["y"] - (yt - yt.mean())
-                step = max(1, r.size // self.opts.max_residual_samples)
-                r = r[::step] - r[::step].mean()
-                d = float(np.dot(r, r))
-                r1 = float(np.dot(r[:-1], r[1:]) / d) if d > 0 else 0.0
-                r1 = min(max(r1, 0.0), 0.999)
+                d0 = rs - rs.mean()
+                d = float(np.dot(d0, d0))
+                r1 = min(max(float(np.dot(d0[:-1], d0[1:]) / d) if d > 0 else 0.0, 0.0), 0.999)
                 ratios.append((1 + r1) / (1 - r1))
-        return float(np.mean(ratios)) if ratios else 1.0
+        if not res:
+            return np.zeros(0), 1.0
+        return np.concatenate(res), float(np.mean(ratios))
 
 
 def _excess(errs: dict, channels=None) -> tuple[float, float, float, int]:
@@ -384,7 +367,7 @@ def _gn_std(ws: Workspace, make, theta, steps, names, channels=None) -> np.ndarr
     """Gauss-Newton standard deviations of parameters theta (central differences of the residuals)."""
     theta = np.atleast_1d(np.asarray(theta, float))
     v0 = ws.variant(make(theta))
-    r0, _ = ws.residuals(v0, names, channels)
+    r0, n_factor = ws.residuals(v0, names, channels)
     if r0.size <= theta.size:
         return np.full(theta.size, math.nan)
     J = np.zeros((r0.size, theta.size))
@@ -399,7 +382,7 @@ def _gn_std(ws: Workspace, make, theta, steps, names, channels=None) -> np.ndarr
         J[:, k] = (rp - rm) / (2 * h)
     s2 = float(r0 @ r0) / (r0.size - theta.size)
     try:
-        cov = s2 * np.linalg.inv(J.T @ J) * ws.n_effective_factor(v0, names, channels)
+        cov = s2 * np.linalg.inv(J.T @ J) * n_factor
     except np.linalg.LinAlgError:
         return np.full(theta.size, math.nan)
     return np.sqrt(np.clip(np.diag(cov), 0, None))
@@ -757,9 +740,9 @@ class _TimeOffset(_Hypothesis):
 
     effect = "sensor_time_offset"
 
-    def __init__(self, ws, base, sensor, lags):
+    def __init__(self, ws, base, sensor):
         super().__init__(ws, base)
-        self.sensor, self.lags = sensor, lags
+        self.sensor = sensor
 
     def channels(self, c):
         return channel_group(c) == self.sensor
@@ -786,7 +769,7 @@ class _TimeOffset(_Hypothesis):
             return m, max(se, math.sqrt(1 / np.sum(w)))
         mo, so = wmean(own)
         mc_med = float(np.median([i[0] for i in common]))
-        mc, sc = wmean(common)
+        _, sc = wmean(common)
         off = mo - mc_med
         sd = math.hypot(so, sc)
         prior = float(v.model.vessel.sensor_time_offsets.get(self.sensor, 0.0))
@@ -814,7 +797,7 @@ def _hypotheses(ws: Workspace, base: _Variant, effects) -> list:
             out += [_LeverArm(ws, base, p) for p in sorted(pts) if p in base.model.vessel.points]
         elif e == "sensor_time_offset":
             groups = {channel_group(c) for ch in ws.chan.values() for c in ch}
-            out += [_TimeOffset(ws, base, g, None) for g in sorted(groups)]
+            out += [_TimeOffset(ws, base, g) for g in sorted(groups)]
     return out
 
 
@@ -880,20 +863,6 @@ class Diagnosis:
             "notes": self.notes,
             "timings_s": self.timings,
         })
-
-
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    return v
 
 
 def _per_channel(errs: dict) -> dict:
