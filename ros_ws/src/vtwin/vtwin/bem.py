@@ -299,7 +299,7 @@ def _raise_failures(results, what):
             f"{type(r.exception).__name__}: {r.exception}")
 
 
-def _prepare_body(mesh, *, rotation_center, omega_max, g, water_depth, symmetric, lid, name):
+def _prepare_body(mesh, *, rotation_center, omega_max, g, water_depth, symmetric, lid, name, lid_factor=1.0):
     """Clip, symmetrise and lid the hull; return (body, info dict)."""
     cpt = _capytaine()
     if not isinstance(mesh, PanelMesh):
@@ -335,7 +335,7 @@ def _prepare_body(mesh, *, rotation_center, omega_max, g, water_depth, symmetric
 
     lid_mesh = None
     if lid:
-        z_lid, lid_mesh = _generate_lid(hull, _lid_position(hull, omega_max, g))
+        z_lid, lid_mesh = _generate_lid(hull, lid_factor * _lid_position(hull, omega_max, g))
         if lid_mesh.nb_faces and mirror:
             # The lid of the whole waterplane, halved: a lid generated from the half hull would be
             # panelled differently (~0.2 % on A, B, X); this one is the plain solve's lid when it
@@ -373,7 +373,8 @@ def _check_problems(problems):
 
 def solve(mesh: PanelMesh, *, rotation_center, omega, wave_directions, rho: float = 1025.0,
           g: float = 9.81, water_depth: float = np.inf, symmetric: bool = True, lid: bool = True,
-          progress: bool = True, name: str = "hull", method: str = "indirect") -> xr.Dataset:
+          progress: bool = True, name: str = "hull", method: str = "indirect",
+          lid_factor: float = 1.0) -> xr.Dataset:
     """Hydrodynamic database of a rigid hull by capytaine.
 
     Parameters
@@ -415,6 +416,10 @@ def solve(mesh: PanelMesh, *, rotation_center, omega, wave_directions, rho: floa
         closer to Hulme's hemisphere added mass, but the indirect one is much
         closer to the converged roll added mass and damping (box 20 x 8 x 3 m,
         328 panels: roll damping +17 % vs +47 % above the 2,952-panel value).
+    lid_factor : float, optional
+        Scales the depth of the lid (1: the default position; 0.5: half as deep).  A coarse lid has
+        narrow spurious resonances of its own whose frequency moves with its depth
+        (:func:`solve_checked` re-solves a failing frequency with a shallower lid).
 
     Returns
     -------
@@ -443,7 +448,8 @@ def solve(mesh: PanelMesh, *, rotation_center, omega, wave_directions, rho: floa
     from tqdm.auto import tqdm
 
     body, info = _prepare_body(mesh, rotation_center=rc, omega_max=omega.max(), g=g,
-                               water_depth=water_depth, symmetric=symmetric, lid=lid, name=name)
+                               water_depth=water_depth, symmetric=symmetric, lid=lid, name=name,
+                               lid_factor=float(lid_factor))
     gf = cpt.Delhommeau(tabulation_cache_dir=str(capytaine_cache_dir()))
     solver = cpt.BEMSolver(green_function=gf, method=method)
     env = dict(rho=rho, g=g, water_depth=water_depth)
@@ -541,6 +547,66 @@ def _to_hydrodb(raw, raw_inf, *, omega, beta, rc, env, info, name) -> xr.Dataset
     return validate(ds, source=f"BEM database of {name!r}")
 
 
+def solve_checked(mesh: PanelMesh, *, free=None, panel_size: float | None = None, progress: bool = True,
+                  name: str = "hull", **kwargs) -> xr.Dataset:
+    """:func:`solve`, then the quality checks of :mod:`vtwin.hydrocheck`, with the repair.
+
+    A frequency that fails (negative diagonal damping, a damping matrix that is not positive
+    semi-definite, a narrow spike) is solved again with the lid at half its depth: the spurious
+    resonances of a coarse lid move with its depth, the physics does not.  What still fails is dropped
+    from the database.  ``attrs["quality"]``, ``["quality_notes"]`` and ``["quality_sound"]`` say what
+    was done (:func:`vtwin.hydrocheck.repaired`).
+
+    Parameters
+    ----------
+    free : (6,) bool, optional: the vessel's free DOFs (failures of held DOFs do not count)
+    panel_size : the target panel size the mesh was made with, m (for the fix the notes suggest)
+    other parameters : as :func:`solve`
+    """
+    from . import hydrocheck
+
+    ds = solve(mesh, progress=progress, name=name, **kwargs)
+    rep = hydrocheck.check(ds, free=free)
+    bad = [b["omega_rad_s"] for b in rep["bad_frequencies"]]
+    notes = []
+    if bad and kwargs.get("lid", True):
+        om = np.asarray(ds.omega.values, float)
+        good = om[~np.isin(om, bad)]
+        extra = [float(good[np.argmin(np.abs(good - bad[0]))])] if bad and good.size else []
+        grid = np.unique(np.concatenate([bad, extra]))
+        if grid.size >= 2:
+            again = dict(kwargs, omega=grid)
+            redo = solve(mesh, progress=False, name=name, lid_factor=0.5, **again)
+            merged = ds.copy(deep=True)
+            for var in ("added_mass", "radiation_damping", "excitation_force", "Froude_Krylov_force",
+                        "diffraction_force"):
+                for w in bad:
+                    k = int(np.argmin(np.abs(om - w)))
+                    j = int(np.argmin(np.abs(grid - w)))
+                    merged[var].values[k] = redo[var].values[j]
+            rep2 = hydrocheck.check(merged, free=free)
+            still = {b["omega_rad_s"] for b in rep2["bad_frequencies"]}
+            fixed = [w for w in bad if w not in still]
+            for var in ("added_mass", "radiation_damping", "excitation_force", "Froude_Krylov_force",
+                        "diffraction_force"):  # keep the first solve where the second did not help
+                for w in bad:
+                    if w in still:
+                        k = int(np.argmin(np.abs(om - w)))
+                        merged[var].values[k] = ds[var].values[k]
+            if fixed:
+                notes.append(f"{name}: re-solved {', '.join(f'{w:.4g}' for w in fixed)} rad/s with the lid at "
+                             f"z = {redo.attrs['lid_z']:.3g} m (the first solve failed the checks there: "
+                             + "; ".join(hydrocheck.describe(b) for b in rep["bad_frequencies"]
+                                         if b["omega_rad_s"] in fixed) + ")")
+            ds = merged
+    out = hydrocheck.repaired(ds, free=free, source=name, panel_size=panel_size)
+    if notes:
+        import json as _json
+
+        out.attrs["quality_notes"] = _json.dumps(notes + hydrocheck.notes_of(out))
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # Cache
 # --------------------------------------------------------------------------------------------
@@ -588,8 +654,9 @@ def database_key(mesh: PanelMesh, *, rotation_center, omega, wave_directions, rh
 def cached_solve(cache_dir, mesh: PanelMesh, *, rotation_center, omega, wave_directions,
                  rho: float = 1025.0, g: float = 9.81, water_depth: float = np.inf,
                  symmetric: bool = True, lid: bool = True, progress: bool = True,
-                 name: str = "hull", method: str = "indirect") -> xr.Dataset:
-    """:func:`solve`, or the database already stored for the same inputs.
+                 name: str = "hull", method: str = "indirect", free=None,
+                 panel_size: float | None = None) -> xr.Dataset:
+    """:func:`solve_checked`, or the database already stored for the same inputs.
 
     Parameters
     ----------
@@ -618,9 +685,9 @@ def cached_solve(cache_dir, mesh: PanelMesh, *, rotation_center, omega, wave_dir
                 return ds
             LOG.warning("cached database %s carries key %r, expected %r; rebuilding it",
                         path, ds.attrs.get("key"), key)
-    ds = solve(mesh, rotation_center=rotation_center, omega=omega, wave_directions=wave_directions,
-               rho=rho, g=g, water_depth=water_depth, symmetric=symmetric, lid=lid, progress=progress,
-               name=name, method=method)
+    ds = solve_checked(mesh, rotation_center=rotation_center, omega=omega, wave_directions=wave_directions,
+                       rho=rho, g=g, water_depth=water_depth, symmetric=symmetric, lid=lid, progress=progress,
+                       name=name, method=method, free=free, panel_size=panel_size)
     ds.attrs["key"] = key
     save(ds, path)
     LOG.info("saved hydrodynamic database %s", path)

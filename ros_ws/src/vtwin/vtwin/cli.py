@@ -65,26 +65,77 @@ def cmd_hydrostatics(args):
 
 
 def cmd_hydro(args):
-    from . import bem, hydrodb
-    from .model import SHIPPED_DIR, bem_arguments, build_model, cache_dir, database_key
+    from . import bem, hydrocheck, hydrodb
+    from .model import SHIPPED_DIR, bem_arguments, build_model, cache_dir, checked_database, database_key
 
     model = build_model(args.vessel)
     if args.free_surface:
         return _hydro_free_surface(args, model)
+    v = model.vessel
     key = database_key(model)
-    target = (SHIPPED_DIR / f"{model.vessel.name}-{key}.nc") if args.ship else (cache_dir() / f"{key}.nc")
-    if target.exists() and not args.force:
-        ds = hydrodb.load(target)
-        status = "exists"
+    if v.hydro.database is not None:
+        from .model import load_database
+
+        target, status = Path(v.hydro.database), "file"
+        ds = load_database(model)
     else:
-        ds = bem.solve(progress=not args.quiet, name=model.vessel.name, **bem_arguments(model))
-        ds.attrs["key"] = key
-        hydrodb.save(ds, target)
-        status = "built"
-    out = {"vessel": model.vessel.name, "key": key, "path": str(target), "status": status,
+        shipped = SHIPPED_DIR / f"{v.name}-{key}.nc"
+        target = shipped if args.ship or (shipped.exists() and not args.force) else (cache_dir() / f"{key}.nc")
+        if target.exists() and not args.force:
+            ds = checked_database(model, hydrodb.load(target), target.name)
+            status = "exists"
+        else:
+            ds = bem.solve_checked(progress=not args.quiet, name=v.name, free=model.free,
+                                   panel_size=v.hydro.panel_size, **bem_arguments(model))
+            ds.attrs["key"] = key
+            hydrodb.save(ds, target)
+            status = "built"
+    quality = json.loads(ds.attrs["quality"])["after_repair"]
+    notes = hydrocheck.notes_of(ds)
+    om = v.hydro.omega
+    out = {"vessel": v.name, "key": key, "path": str(target), "status": status,
            "n_omega": int(ds.sizes["omega"]), "n_directions": int(ds.sizes["wave_direction"]),
-           "source": ds.attrs.get("source", "")}
-    _emit(args, out, f"{model.vessel.name}: database {status}: {target}")
+           "source": ds.attrs.get("source", ""),
+           "settings": {"omega_rad_s": [float(om[0]), float(om[-1]), int(om.size)],
+                        "panel_size_m": float(v.hydro.panel_size), "automatic": list(v.hydro.auto),
+                        "notes": list(v.hydro.notes)},
+           "quality": {"ok": bool(quality["ok"]), "sound": bool(int(ds.attrs.get("quality_sound", 1))),
+                       "notes": notes}}
+    if args.check:
+        out["quality"]["checks"] = quality["checks"]
+        out["quality"]["bad_frequencies"] = quality["bad_frequencies"]
+    lines = [f"{v.name}: database {status}: {target}",
+             f"  grid {om[0]:.4g}-{om[-1]:.4g} rad/s x {om.size}, panel size {v.hydro.panel_size:.3g} m"
+             + (f" ({', '.join(v.hydro.auto)} from the hull)" if v.hydro.auto else "")]
+    lines += [f"  setting: {n}" for n in v.hydro.notes]
+    lines.append(f"  checks: {'passed' if quality['ok'] else 'FAILED'}"
+                 + ("" if out["quality"]["sound"] else " (cannot be made sound: see the notes)"))
+    if args.check:
+        lines += [f"    {name:17s} {_check_line(name, c)}" for name, c in quality["checks"].items()]
+    lines += [f"  note: {n}" for n in notes]
+    _emit(args, out, "\n".join(lines))
+
+
+def _check_line(name: str, c: dict) -> str:
+    """One line of ``vtwin hydro --check`` for one check of :func:`vtwin.hydrocheck.check`."""
+    if c.get("ok") is None:
+        return f"skipped: {c.get('skipped', '')}"
+    head = "ok  " if c["ok"] else "FAIL"
+    if name == "damping_diagonal":
+        return (f"{head} lowest B_ii / peak {c['worst_relative']:.3g}"
+                + (f" ({c['dof']} at {c['at_omega_rad_s']:.4g} rad/s)" if "dof" in c else "")
+                + f", threshold {c['threshold']:g}")
+    if name == "damping_psd":
+        return f"{head} lowest eigenvalue of scaled B {c['min_eigenvalue']:.3g} at {c['at_omega_rad_s']:.4g} rad/s"
+    if name == "symmetry":
+        return (f"{head} |A_ij - A_ji| {c['A']['worst']:.3g} ({c['A']['pair']}), |B_ij - B_ji| {c['B']['worst']:.3g} "
+                f"({c['B']['pair']}) of the diagonal scale, threshold {c['threshold']:g}")
+    if name == "a_inf":
+        return f"{head} A_inf vs Kramers-Kronig {c['worst_relative']:.3g} of max A_ii, threshold {c['threshold']:g}"
+    if name == "haskind":
+        per = ", ".join(f"{k} {d['median_ratio']:.3f}" for k, d in c["per_dof"].items())
+        return f"{head} median B_Haskind / B: {per}; threshold {c['threshold']:g}"
+    return f"{head} {c['n']} spike(s)" + "".join(f"; {x['series']} at {x['omega_rad_s']:.4g} rad/s" for x in c["found"][:3])
 
 
 def _hydro_free_surface(args, model):
@@ -492,6 +543,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--free-surface", action="store_true",
                    help="instead: the diffracted and radiated free-surface elevation at the watch points "
                         "(relative wave elevation beyond the incident wave)")
+    p.add_argument("--check", action="store_true",
+                   help="print every quality check of the database (damping, symmetry, A_inf, Haskind, spikes)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_hydro)
 

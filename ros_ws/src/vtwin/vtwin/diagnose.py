@@ -166,7 +166,7 @@ class Workspace:
             model = build_model(vessel)
             if not self._variants:
                 from .model import load_database
-                ds = load_database(model, build=False)
+                ds = load_database(model)  # built, checked and cached on first use
             else:
                 ds = derived_database(model, self.base.model, self.base.ds)
             td = TimeDomainTwin(model, ds)  # the radiation fit is cached per database (vtwin.timedomain)

@@ -92,12 +92,59 @@ def _mooring_matrix(vessel: Vessel, to_hydro, cog_h) -> np.ndarray:
     return K
 
 
+def natural_frequency_estimates(vessel: Vessel, hs: Hydrostatics) -> dict:
+    """Rough natural frequencies (rad/s) of the free heave, roll and pitch before any BEM solve.
+
+    Added mass guessed as the strip value of a half circle of the beam for heave (rho pi B^2 / 8 per
+    metre, between 0.3 and 2 times the mass), 25 % of the roll and 100 % of the pitch inertia: enough
+    to place the default BEM grid (:func:`vtwin.bem_settings.cover_natural_frequencies`), not a result.
+    """
+    m = hs.displacement_kg
+    k = vessel.loading.radii_of_gyration
+    C = hs.stiffness
+    rho = vessel.environment.water_density
+    breadth = hs.waterplane_area_m2 / max(vessel.lpp, 1e-9)
+    a33 = min(max(rho * np.pi * breadth ** 2 / 8.0 * vessel.lpp, 0.3 * m), 2.0 * m)
+    guesses = {"heave": (C[2, 2], m + a33), "roll": (C[3, 3], 1.25 * m * k[0] ** 2),
+               "pitch": (C[4, 4], 2.0 * m * k[1] ** 2)}
+    return {name: float(np.sqrt(c / mm)) for name, (c, mm) in guesses.items()
+            if name in vessel.loading.free_dofs and c > 0}
+
+
+def _cover_natural_frequencies(vessel: Vessel, hs: Hydrostatics) -> Vessel:
+    """The vessel with its automatic BEM grid widened to its natural frequencies (itself when inside)."""
+    from dataclasses import replace
+
+    from . import bem_settings as bs
+
+    env = vessel.environment
+    omega, notes = bs.cover_natural_frequencies(vessel.hydro.omega, natural_frequency_estimates(vessel, hs),
+                                                g=env.gravity, depth=env.water_depth)
+    if not notes:
+        return vessel
+    hydro = replace(vessel.hydro, omega=omega, notes=vessel.hydro.notes + tuple(notes))
+    if "panel_size" in hydro.auto and omega[-1] > vessel.hydro.omega[-1]:
+        from .vessel import hull_extent
+
+        ps, why = bs.default_panel_size(*hull_extent(vessel.hull, vessel.lpp, vessel.mean_draft), float(omega[-1]),
+                                        g=env.gravity, depth=env.water_depth)
+        hydro = replace(hydro, panel_size=ps, notes=hydro.notes + tuple(why))
+    return vessel.with_changes(hydro=hydro)
+
+
 def build_model(vessel: Vessel | str, *, check: bool = True) -> VesselModel:
     """Hydrostatics, mass and stiffness of a vessel; checks its stated displacement."""
     if isinstance(vessel, (str, os.PathLike)):
         vessel = load_vessel(vessel)
     hm = HydrostaticModel(vessel)
     hs = hm.at_rest()
+    if "omega" in vessel.hydro.auto:
+        widened = _cover_natural_frequencies(vessel, hs)
+        if widened is not vessel:
+            vessel = widened
+            if "panel_size" in vessel.hydro.auto:
+                hm = HydrostaticModel(vessel)
+                hs = hm.at_rest()
     if check:
         check_displacement(vessel, hs)
     R, t = vessel.equilibrium_transform()
@@ -151,31 +198,59 @@ def shipped_database_path(model: VesselModel) -> Path:
     return SHIPPED_DIR / f"{model.vessel.name}-{database_key(model)}.nc"
 
 
+def checked_database(model: VesselModel, ds: xr.Dataset, source: str) -> xr.Dataset:
+    """A loaded database with the quality checks applied in memory (the file is never rewritten).
+
+    A database built by this version carries its report (``attrs["quality"]``); any other (shipped
+    before the checks, imported from WAMIT, named in the vessel file) is checked here, and its failing
+    frequencies are dropped with a note (:func:`vtwin.hydrocheck.repaired`)."""
+    from . import hydrocheck
+
+    if "quality" in ds.attrs:
+        return ds
+    out = hydrocheck.repaired(ds, free=model.free, source=source, panel_size=None)
+    for n in hydrocheck.notes_of(out):
+        LOG.warning("hydrodynamic database: %s", n)
+    return out
+
+
+def hydro_command(model: VesselModel) -> str:
+    """The command that builds this vessel's database, as a user can type it (the file's path, or the
+    name of a built-in vessel)."""
+    v = model.vessel
+    builtin = Path(str(resources.files("vtwin") / "data" / "vessels"))
+    if v.path is None or Path(v.path).resolve().parent == builtin.resolve():
+        return f"vtwin hydro {v.name}"
+    return f"vtwin hydro {v.path}"
+
+
 def load_database(model: VesselModel, *, build: bool = True, progress: bool = True) -> xr.Dataset:
-    """The hydrodynamic database of a vessel.
+    """The hydrodynamic database of a vessel, checked (:mod:`vtwin.hydrocheck`).
 
     Order: the file named in the vessel file (``hydrodynamics.database``); a database
     shipped with the package for exactly this mesh, environment and grid; the
-    local cache; else a BEM solve (when ``build``), which is then cached.
+    local cache; else a BEM solve (when ``build``), which is then checked, repaired and cached.
     """
     v = model.vessel
     if v.hydro.database is not None:
         ds = hydrodb.load(v.hydro.database)
         _check_matches(model, ds, str(v.hydro.database))
         origin = model.to_hydro(v.hydro.database_origin)
-        return hydrodb.transformed(ds, origin_shift=origin, rotation_center=model.cog_hydro)
+        ds = hydrodb.transformed(ds, origin_shift=origin, rotation_center=model.cog_hydro)
+        return checked_database(model, ds, str(v.hydro.database))
     key = database_key(model)
     for p in (SHIPPED_DIR / f"{v.name}-{key}.nc", cache_dir() / f"{key}.nc"):
         if p.exists():
-            return hydrodb.load(p)
+            return checked_database(model, hydrodb.load(p), p.name)
     if not build:
         raise HydroDatabaseError(
-            f"no hydrodynamic database for {v.name} (key {key}); build it with: vtwin hydro {v.name}")
+            f"no hydrodynamic database for {v.name} (key {key}); build it with: {hydro_command(model)}")
     from . import bem
 
     LOG.warning("no hydrodynamic database for %s yet: solving with capytaine (key %s)", v.name, key)
     args = bem_arguments(model)
-    return bem.cached_solve(cache_dir(), progress=progress, name=v.name, **args)
+    return bem.cached_solve(cache_dir(), progress=progress, name=v.name, free=model.free,
+                            panel_size=v.hydro.panel_size, **args)
 
 
 def derived_database(model: VesselModel, reference: VesselModel, reference_ds: xr.Dataset) -> xr.Dataset:
@@ -208,7 +283,7 @@ def derived_database(model: VesselModel, reference: VesselModel, reference_ds: x
         raise HydroDatabaseError(
             f"{model.vessel.name}: the change from the reference vessel moves more than the CoG (hull, drafts, "
             "environment or grids differ), so the reference hydrodynamic database does not apply; build one "
-            f"with: vtwin hydro <vessel file>")
+            f"with: {hydro_command(model)}")
     return hydrodb.transformed(reference_ds, origin_shift=shift, rotation_center=model.cog_hydro)
 
 

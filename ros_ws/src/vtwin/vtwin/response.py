@@ -53,6 +53,9 @@ def excitation_at(ds: xr.Dataset, heading: float, var: str = "excitation_force")
     if b < dirs.min() - 1e-9 or b > dirs.max() + 1e-9:
         raise ValueError(f"wave direction {math.degrees(b):.1f} deg lies outside the database's "
                          f"{math.degrees(dirs.min()):.0f}-{math.degrees(dirs.max()):.0f} deg")
+    if dirs.size == 1:  # a database of one direction (a 2-D beam-sea model test, many WAMIT runs)
+        x = X[:, 0]
+        return x * _MIRROR if mirror else x
     j = int(np.clip(np.searchsorted(dirs, b) - 1, 0, len(dirs) - 2))
     w = (b - dirs[j]) / (dirs[j + 1] - dirs[j])
     x = (1 - w) * X[:, j] + w * X[:, j + 1]

@@ -145,6 +145,10 @@ class HydroSettings:
     database: Path | None  # explicit database file, else the built-in cache
     symmetric: bool
     database_origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # body frame, m
+    # settings the file left out and vtwin.bem_settings chose from the hull ("omega", "panel_size"),
+    # and how (notes); vtwin.model may still widen an automatic grid to the natural frequencies
+    auto: tuple = ()
+    notes: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -544,30 +548,93 @@ def _sensors(r, d):
     return out
 
 
-def _hydro(r, d, base):
+def hull_extent(hull, lpp, draft) -> tuple[float, float, float]:
+    """(length, breadth, mean draft) of the wetted hull, m, for the default BEM settings."""
+    if isinstance(hull, BoxHull):
+        return hull.length, hull.breadth, draft
+    if isinstance(hull, OffsetsHull):
+        below = hull.waterlines_z <= draft + 1e-9
+        cols = hull.half_breadths[:, below] if np.any(below) else hull.half_breadths[:, :1]
+        wet = np.max(cols, axis=1) > 0
+        xs = hull.stations_x[wet] if np.count_nonzero(wet) >= 2 else hull.stations_x
+        return float(xs[-1] - xs[0]), 2.0 * float(np.max(hull.half_breadths)), draft
+    import capytaine as cpt  # a mesh file: its bounding box (lazily: capytaine is slow to import)
+
+    v = np.asarray(cpt.load_mesh(str(hull.path)).vertices)
+    ext = v.max(axis=0) - v.min(axis=0)
+    return float(ext[0] or lpp), float(ext[1]), draft
+
+
+def _hydro(r, d, base, hull, lpp, draft, env):
     h = r.mapping(d.get("hydrodynamics"), "hydrodynamics", required=False)
     _unknown_keys(r, h, {"omega_rad_s", "wave_directions_deg", "panel_size_m", "database",
                          "database_origin_m", "symmetric"}, "hydrodynamics")
-    om = h.get("omega_rad_s", {"min": 0.1, "max": 2.0, "n": 40})
-    if isinstance(om, dict):
+    from . import bem_settings as bs
+
+    auto, notes = [], []
+    extent = None
+
+    def dims():
+        nonlocal extent
+        if extent is None:
+            try:
+                extent = hull_extent(hull, lpp, draft)
+            except Exception as exc:  # an unreadable mesh file is reported by the mesher with its path
+                r.fail("hull.mesh_file", f"cannot be read to size the BEM grid: {exc}")
+        return extent
+
+    om = h.get("omega_rad_s")
+    if om is None:
+        L, B, T = dims()
+        omega, why = bs.default_omega(L, B, T, g=env.gravity, depth=env.water_depth)
+        auto.append("omega")
+        notes += why
+    elif isinstance(om, dict):
         _unknown_keys(r, om, {"min", "max", "n", "refine"}, "hydrodynamics.omega_rad_s")
         lo = r.number(om.get("min", 0.1), "hydrodynamics.omega_rad_s.min", unit="rad/s", lo=0, lo_open=True)
         hi = r.number(om.get("max", 2.0), "hydrodynamics.omega_rad_s.max", unit="rad/s", lo=lo, lo_open=True)
-        n = int(r.number(om.get("n", 40), "hydrodynamics.omega_rad_s.n", unit="(count)", lo=2, hi=400))
+        n = int(r.number(om.get("n", 40), "hydrodynamics.omega_rad_s.n", unit="(count)", lo=2, hi=bs.MAX_OMEGA))
         omega = np.linspace(lo, hi, n)
         ref = om.get("refine")
         if ref is not None:
             rv = r.vector(ref, "hydrodynamics.omega_rad_s.refine", 3, unit="[min rad/s, max rad/s, n]")
+            if not 2 <= rv[2] <= bs.MAX_OMEGA:
+                r.fail("hydrodynamics.omega_rad_s.refine[2]", f"{rv[2]:g} frequencies is out of range "
+                                                               f"[2, {bs.MAX_OMEGA}]")
             omega = np.union1d(omega, np.linspace(rv[0], rv[1], int(rv[2])))
     else:
+        if isinstance(om, (list, tuple)) and len(om) > bs.MAX_OMEGA:
+            r.fail("hydrodynamics.omega_rad_s", f"{len(om)} frequencies is more than the {bs.MAX_OMEGA} a "
+                                                "database may hold (A, B and X are smooth: 30-60 suffice)")
         omega = r.array(om, "hydrodynamics.omega_rad_s", unit="rad/s", ndim=1, lo=0)
         if omega.size < 2 or np.any(np.diff(omega) <= 0) or omega[0] <= 0:
             r.fail("hydrodynamics.omega_rad_s", "must be positive and strictly increasing (rad/s)")
+    if omega.size > bs.MAX_OMEGA:
+        r.fail("hydrodynamics.omega_rad_s", f"{omega.size} frequencies is more than the {bs.MAX_OMEGA} a "
+                                            "database may hold")
     wd = h.get("wave_directions_deg", list(range(0, 181, 15)))
+    if isinstance(wd, (list, tuple)) and len(wd) > bs.MAX_DIRECTIONS:
+        r.fail("hydrodynamics.wave_directions_deg", f"{len(wd)} directions is more than {bs.MAX_DIRECTIONS} "
+                                                    "(every 5 deg round the compass)")
     wd = r.array(wd, "hydrodynamics.wave_directions_deg", unit="deg", ndim=1)
     if np.any(wd < 0) or np.any(wd > 360):
         r.fail("hydrodynamics.wave_directions_deg", "must lie in [0, 360] deg (going-towards)")
-    ps = r.number(h.get("panel_size_m", 4.0), "hydrodynamics.panel_size_m", unit="m", lo=0, lo_open=True)
+    if "panel_size_m" in h:
+        ps = r.number(h["panel_size_m"], "hydrodynamics.panel_size_m", unit="m", lo=0, lo_open=True)
+        if not isinstance(hull, MeshFileHull):
+            why = bs.check_panel_count(*dims(), ps)
+            if why:
+                r.fail("hydrodynamics.panel_size_m", why)
+    elif isinstance(hull, MeshFileHull):
+        ps = 2.0 * draft / bs.DRAFT_PANELS  # wells and hydrostatics only: the file's own panels are solved
+        auto.append("panel_size")
+        notes.append("panel size of the hydrostatic and well meshes from the draft (the mesh file's own "
+                     "panels are solved)")
+    else:
+        L, B, T = dims()
+        ps, why = bs.default_panel_size(L, B, T, float(omega.max()), g=env.gravity, depth=env.water_depth)
+        auto.append("panel_size")
+        notes += why
     db = h.get("database")
     if db is not None:
         if not isinstance(db, str):
@@ -581,7 +648,8 @@ def _hydro(r, d, base):
         if db is None:
             r.fail("hydrodynamics.database_origin_m", "only applies with hydrodynamics.database")
         origin = r.vector(h["database_origin_m"], "hydrodynamics.database_origin_m", 3, unit="m")
-    return HydroSettings(np.asarray(omega, float), np.deg2rad(np.unique(wd)), ps, db, sym, origin)
+    return HydroSettings(np.asarray(omega, float), np.deg2rad(np.unique(wd)), ps, db, sym, origin,
+                         auto=tuple(auto), notes=tuple(notes))
 
 
 def parse_vessel(data: Any, *, source="vessel file", base: Path | None = None, text: str = "") -> Vessel:
@@ -610,7 +678,8 @@ def parse_vessel(data: Any, *, source="vessel file", base: Path | None = None, t
     return Vessel(
         name=strings["name"], description=strings["description"], source=strings["source"],
         environment=env, hull=hull, loading=loading, damping=_damping(r, d), mooring=_mooring(r, d),
-        wells=_wells(r, d), points=_points(r, d), hydro=_hydro(r, d, base), lpp=lpp,
+        wells=_wells(r, d), points=_points(r, d),
+        hydro=_hydro(r, d, base, hull, lpp, 0.5 * (loading.draft_aft + loading.draft_fwd), env), lpp=lpp,
         depth=depth, path=None, text=text, simulation=_simulation(r, d),
         sensor_time_offsets=_sensors(r, d), legs=legs, clearance_points=_clearance_points(r, d, legs))
 
