@@ -165,6 +165,13 @@ def _model_and_db(vessel):
     return model, load_database(model)
 
 
+def _db_notes(ds) -> list:
+    """What the database checks repaired or found (``vtwin.hydrocheck``), for the ``notes`` of a JSON output."""
+    from .hydrocheck import notes_of
+
+    return notes_of(ds)
+
+
 def cmd_rao(args):
     from .response import compute_rao, natural_periods
 
@@ -187,7 +194,7 @@ def cmd_rao(args):
     nat = natural_periods(model, ds)
     out = {"vessel": model.vessel.name, "heading_deg": args.heading_deg, "omega_rad_s": rao.omega,
            "dofs": dofs, "relative_elevation": rel, "relative_elevation_model": elevation_model(model),
-           "natural_periods_s": nat, "notes": rao.notes}
+           "natural_periods_s": nat, "notes": list(rao.notes) + _db_notes(ds)}
     if args.plot:
         from .report import plot_raos
         plot_raos(args.plot, {f"{args.heading_deg:g} deg": rao}, title=model.vessel.name)
@@ -221,7 +228,7 @@ def cmd_response(args):
            "heading_deg": args.heading_deg, "duration_h": args.duration_h,
            "motions": {k: _pick(v) for k, v in r.motions.items()},
            "points": {p: {c: _pick(s) for c, s in ch.items()} for p, ch in r.points.items()},
-           "wave_energy_fraction_in_database": r.energy_fraction, "notes": r.notes,
+           "wave_energy_fraction_in_database": r.energy_fraction, "notes": list(r.notes) + _db_notes(ds),
            "watch_points": {p: st.to_json() for p, st in r.watch_points.items()}, "leg_impact": r.leg_impact}
     lines = [f"{model.vessel.name}: {sea.label}, heading {args.heading_deg:g} deg, {args.duration_h:g} h"]
     for k in ("heave_m", "roll_deg", "pitch_deg"):
@@ -263,6 +270,11 @@ def cmd_validate(args):
 
         out = args.out or "docs/validation_operations.md"
         res = write_operations_validation(out, quick=args.quick)
+    elif args.part == "hulls":
+        from .validation_hulls import write_page
+
+        out = args.out or "docs/validation_hulls.md"
+        res = write_page(out)
     elif args.part == "operability":
         from .validation_ops import write_operability_validation
 
@@ -325,7 +337,7 @@ def cmd_simulate(args):
     from .timedomain import SimulationOptions, TimeDomainTwin
 
     model, ds = _model_and_db(args.vessel)
-    twin = TimeDomainTwin(model, ds)
+    twin = TimeDomainTwin(model, ds, strict_radiation=args.strict_radiation)
     waves, kind = _waves_from_args(args, model, ds)
     opts = SimulationOptions(duration_s=args.duration_s, dt_s=args.dt_s, nonlinear=args.nonlinear,
                              radiation=args.radiation, wells=args.wells, ramp_s=args.ramp_s,
@@ -357,7 +369,7 @@ def cmd_simulate(args):
            "motions": {k: _pick_ts(v) for k, v in stats["motions"].items()},
            "points": {p: {c: _pick_ts(s) for c, s in ch.items()} for p, ch in stats["points"].items()},
            "info": {k: v for k, v in res.info.items() if k not in ("viscous_linear_N_s_m",)},
-           "out": args.out}
+           "out": args.out, "notes": list(res.info["notes"])}
     keep = res.t >= args.skip_s
     out["watch_points"] = _watch_statistics(model, waves, res, keep, args.ramp_s)
     out["leg_impact"] = None
@@ -396,7 +408,7 @@ def cmd_decay(args):
     from .timedomain import TimeDomainTwin, decay_test
 
     model, ds = _model_and_db(args.vessel)
-    twin = TimeDomainTwin(model, ds)
+    twin = TimeDomainTwin(model, ds, strict_radiation=args.strict_radiation)
     if (args.initial_deg is None) == (args.initial_m is None):
         raise ValueError("give exactly one of --initial-deg (roll, pitch) or --initial-m (heave)")
     if args.dof == "heave" and args.initial_m is None:
@@ -575,7 +587,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("validate", help="validation report against the reference papers")
-    p.add_argument("--part", choices=("frequency", "time", "operability", "operations"), default="frequency",
+    p.add_argument("--part", choices=("frequency", "time", "operability", "operations", "hulls"), default="frequency",
                    help="frequency domain (docs/validation.md), time domain (docs/validation_timedomain.md), "
                         "operability limits (docs/validation_operability.md) or operations: leg impact, relative "
                         "elevation, limits per heading, scatter operability, exceedance "
@@ -623,6 +635,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--result", help="also write every time series (CoG, wells, point kinematics, IMU) to this "
                                     "netCDF file")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--strict-radiation", action="store_true",
+                   help="stop with an error when the state-space radiation fit misses its tolerance or is not passive (default: the most accurate passive fit, or the direct convolution, with a note)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("decay", help="free-decay test in calm water (period, damping)")
@@ -636,6 +650,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dt-s", type=float, default=0.1)
     p.add_argument("--duration-s", type=float, help="default: 12 natural periods")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--strict-radiation", action="store_true",
+                   help="stop with an error when the state-space radiation fit misses its tolerance or is not passive (default: the most accurate passive fit, or the direct convolution, with a note)")
     p.set_defaults(func=cmd_decay)
 
     p = sub.add_parser("operability", help="criteria utilisation per wave heading in one sea state (--hs-m, --tp-s), "

@@ -1042,6 +1042,146 @@ def fit_radiation(ds, *, free=None, max_order: int = 10, tol: float = 0.02, pair
     return model
 
 
+# ----------------------------------------------------------------------------- robust fit for the twin
+REFINED_MAX_ORDER = 14
+"""Highest order of the second attempt, on the interpolated refined grid."""
+
+
+def refined_database(ds, factor: int = 3):
+    """The radiation part of a database on a grid ``factor`` times finer, shape-preserving (pchip)
+    interpolation of A(w) and B(w) between the solved frequencies (A_inf and the rest unchanged).
+
+    The state-space fit weights each frequency equally; on a coarse grid a resonance of B is a few
+    points and the order search trades it against the rest.  The interpolant adds no information but
+    spreads the weight evenly along the curve."""
+    import xarray as xr
+
+    om = np.asarray(ds.omega.values, float)
+    fine = np.unique(np.concatenate([np.linspace(om[k], om[k + 1], factor + 1) for k in range(om.size - 1)]))
+    data = {}
+    for name in ("added_mass", "radiation_damping"):
+        v = np.asarray(ds[name].values, float)
+        data[name] = (("omega", "radiating_dof", "influenced_dof"), PchipInterpolator(om, v, axis=0)(fine))
+    data["added_mass_inf"] = (("radiating_dof", "influenced_dof"), np.asarray(ds.added_mass_inf.values, float))
+    return xr.Dataset(data, coords={"omega": fine, "radiating_dof": ds.radiating_dof.values,
+                                    "influenced_dof": ds.influenced_dof.values}, attrs=dict(ds.attrs))
+
+
+def _scaled_pair(model: RadiationModel, index: int, alpha: float) -> RadiationModel:
+    """The model with the memory of one off-diagonal pair scaled by ``alpha`` (its states' outputs)."""
+    Cr = model.Cr.copy()
+    for lo, hi in model.pairs[index]["states"]:
+        Cr[:, lo:hi] *= alpha
+    pairs = [dict(p) for p in model.pairs]
+    pairs[index]["coupling_scale"] = float(alpha)
+    return RadiationModel(Ar=model.Ar, Br=model.Br, Cr=Cr, block_sizes=model.block_sizes, pairs=pairs,
+                          a_inf=model.a_inf, omega=model.omega, free=model.free, tol=model.tol,
+                          max_order=model.max_order, warnings=list(model.warnings),
+                          a_inf_database=model.a_inf_database)
+
+
+def enforce_passivity(model: RadiationModel) -> tuple[RadiationModel, list[str]]:
+    """A passive model: the memory of non-passive coupling pairs shrunk, by the least factor that does it.
+
+    For each off-diagonal pair whose 2x2 block of Re Khat_fit has a negative eigenvalue, the factor
+    alpha in [0, 1] of its memory is found by bisection (12 steps) so that the block, and then the whole
+    matrix, pass the threshold :data:`PASSIVITY_TOL`; a diagonal pair is passive by construction of its
+    fit (the sign constraints near w = 0) or it is not, and then nothing is changed here.
+
+    Returns (model, notes); the model is the input itself when it is passive already.
+    """
+    w = _check_grid(model.omega)
+    ratio, _ = model.passivity(w)
+    if ratio >= -PASSIVITY_TOL:
+        return model, []
+    notes = []
+    out = model
+    for k, p in enumerate(model.pairs):
+        if p["dof_i"] == p["dof_j"] or p["passive"]:
+            continue
+        lo, hi = 0.0, 1.0
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            if _scaled_pair(out, k, mid).passivity(w)[0] >= -PASSIVITY_TOL:
+                lo = mid
+            else:
+                hi = mid
+        out = _scaled_pair(out, k, lo)
+        notes.append(f"radiation fit: the {p['dof_i']}-{p['dof_j']} memory was scaled by {lo:.3f} to make the "
+                     "fit passive (it fed energy into the motion)")
+        if out.passivity(w)[0] >= -PASSIVITY_TOL:
+            break
+    ratio, w_min = out.passivity(w)
+    if ratio < -PASSIVITY_TOL:
+        return model, notes + [f"radiation fit: still not passive after scaling the coupling (eigenvalue {ratio:.3g} "
+                               f"x its maximum at {w_min:.3g} rad/s)"]
+    pairs = out.pairs
+    R = out.frequency_response(w).real
+    R = 0.5 * (R + R.transpose(0, 2, 1))
+    for p in pairs:
+        i, j = DOF_NAMES.index(p["dof_i"]), DOF_NAMES.index(p["dof_j"])
+        idx = [i] if i == j else [i, j]
+        ev = np.linalg.eigvalsh(R[:, idx][:, :, idx])
+        p["passive"] = bool(ev.min() >= -PASSIVITY_TOL * max(ev.max(), 1e-300))
+    warnings = [x for x in out.warnings if "not passive" not in x] + notes
+    return RadiationModel(Ar=out.Ar, Br=out.Br, Cr=out.Cr, block_sizes=out.block_sizes, pairs=pairs,
+                          a_inf=out.a_inf, omega=out.omega, free=out.free, tol=out.tol, max_order=out.max_order,
+                          warnings=warnings, a_inf_database=out.a_inf_database), notes
+
+
+def robust_fit(ds, *, free=None, strict: bool = False, **kwargs):
+    """The radiation model the twin runs with, and what it took: ``(model or None, notes)``.
+
+    1. :func:`fit_radiation` on the database grid;
+    2. where a diagonal pair misses ``tol``: again on the interpolated refined grid
+       (:func:`refined_database`, orders up to :data:`REFINED_MAX_ORDER`), the more accurate of the two kept;
+    3. passivity enforced (:func:`enforce_passivity`);
+    4. None when no stable, passive fit exists: the caller runs the direct convolution
+       (:class:`ConvolutionRadiation`, passive whenever B(w) is positive semi-definite, which
+       :mod:`vtwin.hydrocheck` ensures).
+
+    Never raises for an inaccurate or non-passive fit unless ``strict`` (then :class:`RadiationFitError`
+    with the reason); the notes say which fit is used and how far it is from the database.
+    """
+    notes: list[str] = []
+    tol = kwargs.get("tol", 0.02)
+    if strict:
+        return fit_radiation(ds, free=free, strict=True, **kwargs), notes
+    try:
+        model = fit_radiation(ds, free=free, allow_inaccurate=True, **kwargs)
+    except RadiationFitError as exc:
+        model = None
+        notes.append(f"radiation fit on the database grid failed ({exc})")
+
+    def worst(m):
+        return max((p["fit_error"] for p in m.pairs if p["dof_i"] == p["dof_j"]), default=0.0)
+
+    if model is None or worst(model) >= tol:
+        args = dict(kwargs, max_order=max(int(kwargs.get("max_order", 10)), REFINED_MAX_ORDER))
+        try:
+            fine = fit_radiation(refined_database(ds), free=free, allow_inaccurate=True, **args)
+        except RadiationFitError as exc:
+            fine = None
+            notes.append(f"radiation fit on the refined grid failed ({exc})")
+        if fine is not None and (model is None or worst(fine) < worst(model)):
+            notes.append(f"radiation fit on the interpolated grid ({fine.omega.size} frequencies, orders up to "
+                         f"{args['max_order']}): worst diagonal error {worst(fine):.3g}"
+                         + (f" (database grid: {worst(model):.3g})" if model is not None else ""))
+            model = fine
+    if model is None:
+        return None, notes + ["no stable radiation fit: the direct convolution of the retardation kernel is used"]
+    if worst(model) >= tol:
+        bad = [f"{p['dof_i']}-{p['dof_j']} {p['fit_error']:.3g}" for p in model.pairs
+               if p["dof_i"] == p["dof_j"] and p["fit_error"] >= tol]
+        notes.append(f"radiation fit above its tolerance {tol:g} ({', '.join(bad)}): the most accurate fit is used")
+    model, pn = enforce_passivity(model)
+    notes += pn
+    if model.passivity()[0] < -PASSIVITY_TOL:
+        return None, notes + ["the radiation fit is not passive: the direct convolution of the retardation kernel "
+                              "is used instead"]
+    return model, notes
+
+
 # ----------------------------------------------------------------------------- convolution reference
 def kernel_length(K: np.ndarray, *, cutoff: float = 1e-3) -> int:
     """Samples of a tabulated kernel K (n_t, 6, 6) to keep: up to one past the last time any

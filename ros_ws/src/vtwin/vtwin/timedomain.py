@@ -54,6 +54,7 @@ import xarray as xr
 
 from . import DOF_NAMES, hydrodb
 from .errors import TimeDomainError
+from .hydrocheck import notes_of
 from .model import VesselModel, point_jacobian
 from .nonlinear import nl_force_kernel
 from .waves import WaveField, harmonic_series
@@ -717,7 +718,8 @@ class TimeDomainTwin:
     """
 
     def __init__(self, model: VesselModel, ds: xr.Dataset, *, radiation_max_order: int = 10,
-                 radiation_tol: float = 0.02, radiation_pair_threshold: float = 0.01):
+                 radiation_tol: float = 0.02, radiation_pair_threshold: float = 0.01,
+                 strict_radiation: bool = False):
         if not np.any(model.free):
             raise TimeDomainError("the vessel has no free DOF (loading.free_dofs is empty): nothing to simulate")
         self.model = model
@@ -729,6 +731,8 @@ class TimeDomainTwin:
         # diagonal terms are left out: at that level they are BEM noise (e.g. surge-roll of a symmetric hull)
         self._rad_args = dict(max_order=radiation_max_order, tol=radiation_tol,
                               pair_threshold=radiation_pair_threshold)
+        self.strict_radiation = bool(strict_radiation)
+        self._radiation_notes = None
         self._kernel_cache = {}
 
     def mass_matrices(self, radiation: str):
@@ -738,7 +742,7 @@ class TimeDomainTwin:
         the rational fit of the truncated frequency range proper; ``vtwin.radiation``); direct
         convolution uses the database's.
         """
-        if radiation == "state_space":
+        if self.radiation_mode(radiation) == "state_space":
             M = self.model.mass_matrix + self.radiation.a_inf
         else:
             M = _mass_and_added(self.model, self.ds)
@@ -747,20 +751,40 @@ class TimeDomainTwin:
         Mi[np.ix_(f, f)] = np.linalg.inv(M[np.ix_(f, f)])
         return M, Mi
 
-    @property
-    def radiation(self):
-        """The state-space radiation model (fitted on first use)."""
-        if self._radiation is None:
-            from .radiation import fit_radiation
+    def _fit(self):
+        """(model or None, notes) of :func:`vtwin.radiation.robust_fit`, cached per database and settings."""
+        if self._radiation_notes is None:
+            from .radiation import robust_fit
 
-            key = _fit_key(self.ds, self.model.free, self._rad_args)
+            key = _fit_key(self.ds, self.model.free, dict(self._rad_args, strict=self.strict_radiation))
             if key not in _FIT_CACHE:
                 t0 = time.perf_counter()
-                _FIT_CACHE[key] = fit_radiation(self.ds, free=self.model.free, **self._rad_args)
-                LOG.info("radiation fit: %d states in %.1f s", _FIT_CACHE[key].Ar.shape[0],
-                         time.perf_counter() - t0)
-            self._radiation = _FIT_CACHE[key]
-        return self._radiation
+                fit, notes = robust_fit(self.ds, free=self.model.free, strict=self.strict_radiation,
+                                        **self._rad_args)
+                _FIT_CACHE[key] = (fit, notes)
+                LOG.info("radiation fit: %s in %.1f s", f"{fit.Ar.shape[0]} states" if fit is not None else
+                         "none (direct convolution)", time.perf_counter() - t0)
+                for n in notes:
+                    LOG.warning("%s: %s", self.model.vessel.name, n)
+            self._radiation, self._radiation_notes = _FIT_CACHE[key]
+        return self._radiation, self._radiation_notes
+
+    @property
+    def radiation(self):
+        """The state-space radiation model (fitted on first use); None when no stable, passive fit exists
+        (the runs then use the direct convolution, :meth:`radiation_mode`)."""
+        return self._fit()[0]
+
+    @property
+    def radiation_notes(self) -> list:
+        """What the radiation fit took (refined grid, inaccurate pairs, passivity enforced, fallback)."""
+        return list(self._fit()[1])
+
+    def radiation_mode(self, requested: str) -> str:
+        """The radiation model a run uses: the requested one, or the convolution when no fit exists."""
+        if requested == "state_space" and self.radiation is None:
+            return "convolution"
+        return requested
 
     def _kernel_table(self, dt: float) -> np.ndarray:
         """K(m dt/2) for the convolution reference, (n_lag, 6, 6) [force i, motion j], truncated where
@@ -852,7 +876,11 @@ class TimeDomainTwin:
         # ---- model pieces
         Bl, B2, vnotes = _viscous(model, ds, opts, waves)
         notes += vnotes
-        conv = opts.radiation == "convolution"
+        mode = self.radiation_mode(opts.radiation)
+        notes += notes_of(ds)
+        if opts.radiation == "state_space":
+            notes += self.radiation_notes
+        conv = mode == "convolution"
         if conv:
             Ar = np.zeros((0, 0))
             Br = np.zeros((0, 6))
@@ -864,7 +892,7 @@ class TimeDomainTwin:
             Kt = np.zeros((1, 6, 6))
         wl = _wells(model, waves, opts)
         nw = len(wl.names)
-        _, Minv = self.mass_matrices(opts.radiation)
+        _, Minv = self.mass_matrices(mode)
         self._check_time_step(dt, Minv, Bl, Ar, Br, Cr, waves, wl)
         SP = _sparse_state_space(Ar, Br, Cr)
         # ---- forcing at half steps
@@ -957,8 +985,10 @@ class TimeDomainTwin:
         n_done_out = 0
         max_sub_used = 1
         if nw and conv:
-            raise TimeDomainError("wells='dynamic' needs radiation='state_space' (the convolution reference "
-                                  "cannot sub-step the stiff orifice flow)")
+            why = ("no stable, passive state-space radiation fit exists for this database ("
+                   + "; ".join(self.radiation_notes) + "), and " if opts.radiation == "state_space" else "")
+            raise TimeDomainError(why + "wells='dynamic' needs radiation='state_space' (the convolution reference "
+                                  "cannot sub-step the stiff orifice flow): run with wells='static'")
         while step < n_steps or step == n_steps:
             last = step == n_steps
             nblk = 0 if last else min(block, n_steps - step)
@@ -1004,7 +1034,7 @@ class TimeDomainTwin:
         wall = time.perf_counter() - wall0
         info = {"steps": n_steps, "dt_s": dt, "duration_s": n_steps * dt, "wall_s": wall,
                 "real_time_factor": (n_steps * dt / wall) if wall > 0 else float("inf"),
-                "radiation": opts.radiation, "radiation_states": int(nr), "nonlinear": opts.nonlinear,
+                "radiation": mode, "radiation_states": int(nr), "nonlinear": opts.nonlinear,
                 "wells": opts.wells, "dynamic_wells": wl.info, "wave_components": waves.n if waves else 0,
                 "viscous_linear_N_s_m": Bl.tolist(), "viscous_quadratic": B2.tolist(), "notes": notes,
                 "outputs": n_done_out, "well_substeps_max": int(max_sub_used)}

@@ -1,0 +1,182 @@
+"""Hulls the project was not tuned on, at default settings (``vtwin validate --part hulls``).
+
+Each hull is a vessel file with no ``hydrodynamics`` block: the BEM grid and panels come from
+:mod:`vtwin.bem_settings`, the database is built, checked and repaired (:mod:`vtwin.hydrocheck`), and
+the time-domain twin runs with the default radiation model (:func:`vtwin.radiation.robust_fit`).  Per
+hull the page shows
+
+* the database checks after repair (and what was repaired);
+* heave and roll free decays of the time-domain twin against the frequency domain: the damped period
+  against T_n / sqrt(1 - zeta^2) with T_n from w_n = sqrt(C / (M + A(w_n))), and the damping ratio
+  against B(w_n) / (2 sqrt((M + A(w_n)) C)) (uncoupled, of the DOF's own term);
+* the amplitude of heave and roll in regular beam waves of small amplitude at 0.8 w_n (least squares
+  at the wave frequency over periods 10-30, with the free oscillation at w_n and a drift fitted beside
+  it) against the RAO at that frequency.
+
+:func:`hull_family` is the family; :func:`run_hull` the measurements of one (the tests call it with the
+tolerances in ``tests/test_hull_family.py``); :func:`write_page` the page ``docs/validation_hulls.md``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import DOF_NAMES
+from .hydrocheck import notes_of
+from .model import build_model, load_database
+from .response import compute_rao, critical_damping, natural_frequency
+from .timedomain import SimulationOptions, TimeDomainTwin, decay_test
+from .vessel import parse_vessel
+from .waves import WaveField
+
+
+def _box(name, L, B, D, T, kg, r, *, bilge=0.0, depth=float("inf"), rho=1025.0, free=("sway", "heave", "roll"),
+         description=""):
+    """A box vessel document: radii ``r`` = [kxx, kyy, kzz]; soft sway spring (natural period ~ 10 x roll)."""
+    m = rho * L * B * T
+    return {
+        "schema": "vessel/1", "name": name, "description": description or f"box {L:g} x {B:g} x {D:g} m, T {T:g} m",
+        "source": "vtwin.validation_hulls: proportions chosen to span L/B 2-8 and B/T 2-6, not tuned",
+        "environment": {"water_density_kg_m3": rho, "gravity_m_s2": 9.81, "water_depth_m": depth},
+        "hull": {"box": {"length_m": L, "breadth_m": B, "depth_m": D, "bilge_radius_m": bilge}},
+        "loading": {"draft_m": T, "cog_m": [L / 2, 0.0, kg], "radii_of_gyration_m": list(r), "free_dofs": list(free)},
+        "mooring": {"horizontal_stiffness": {"surge_N_m": 0.0, "sway_N_m": 1e-3 * m * 9.81 / B, "yaw_N_m_rad": 0.0}},
+        "points": {"deck_centre": [L / 2, 0.0, D], "deck_edge": [L / 2, B / 2, D]},
+    }
+
+
+def hull_family() -> dict:
+    """name -> vessel document.  Proportions span L/B 2-8 and B/T 2-6, full and model scale, deep and
+    finite water, sharp and round bilges; KG and radii are typical of each type, not fitted."""
+    return {
+        "barge_120x36": _box("barge_120x36", 120.0, 36.0, 16.0, 7.0, 14.9, (12.6, 33.0, 34.0),
+                             description="flat barge, L/B 3.3, B/T 5.1"),
+        "pontoon_48x24": _box("pontoon_48x24", 48.0, 24.0, 12.0, 4.0, 7.0, (8.4, 14.0, 15.0), bilge=1.5,
+                              description="square pontoon with bilge radius, L/B 2, B/T 6"),
+        "slender_96x12": _box("slender_96x12", 96.0, 12.0, 9.0, 6.0, 4.6, (4.5, 26.0, 26.0), bilge=2.0,
+                              description="slender hull, L/B 8, B/T 2, bilge radius 2 m"),
+        "model_section": _box("model_section", 0.90, 0.45, 0.30, 0.15, 0.17, (0.16, 0.27, 0.28), bilge=0.03,
+                              depth=1.0, rho=1000.0,
+                              description="basin model section 0.9 x 0.45 m in 1.0 m of water, B/T 3"),
+    }
+
+
+def harmonic_amplitude(t, x, w, *, others=(), t0=0.0) -> float:
+    """Amplitude of x at frequency w over t >= t0, by least squares on cos/sin of w and of ``others``
+    (the free oscillation at a natural frequency, which a lightly damped DOF keeps from the start) plus a
+    constant and a trend (a soft mooring's slow drift)."""
+    k = t >= t0
+    tt = t[k] - t[k][0]
+    cols = [np.ones_like(tt), tt]
+    for f in (w, *others):
+        cols += [np.cos(f * tt), np.sin(f * tt)]
+    c, *_ = np.linalg.lstsq(np.stack(cols, axis=1), x[k], rcond=None)
+    return float(math.hypot(c[2], c[3]))
+
+
+def run_hull(doc: dict, *, regular: bool = True) -> dict:
+    """The measurements of one hull (JSON-able; see the module docstring)."""
+    t0 = time.perf_counter()
+    vessel = parse_vessel(copy.deepcopy(doc), source=doc["name"])
+    model = build_model(vessel)
+    ds = load_database(model, progress=False)
+    quality = json.loads(ds.attrs["quality"])["after_repair"]
+    t_db = time.perf_counter() - t0
+    twin = TimeDomainTwin(model, ds)
+    h = model.vessel.hydro
+    out = {"name": doc["name"], "description": doc["description"],
+           "grid_rad_s": [float(h.omega[0]), float(h.omega[-1]), int(h.omega.size)],
+           "panel_size_m": float(h.panel_size), "hull_panels": int(ds.attrs.get("hull_panels", 0)),
+           "database_s": t_db, "quality_ok": bool(quality["ok"]), "quality_notes": notes_of(ds),
+           "checks": {k: c.get("ok") for k, c in quality["checks"].items()}, "decays": {}, "regular": {}}
+    g = model.vessel.environment.gravity
+    scale = model.vessel.loading.draft_aft
+    for dof, x0 in (("heave", 0.1 * scale), ("roll", math.radians(3.0))):
+        i = DOF_NAMES.index(dof)
+        wn = natural_frequency(model, ds, i)
+        bc = critical_damping(model, ds, i)
+        zeta_fd = float(np.interp(wn, ds.omega.values, ds.radiation_damping.values[:, i, i]) / bc)
+        tn = 2 * math.pi / wn
+        dt = tn / 80.0
+        res, ana = decay_test(twin, dof, x0, dt_s=dt, duration_s=12 * tn)
+        d = ana.as_dict()
+        td_expect = tn / math.sqrt(max(1 - zeta_fd ** 2, 1e-6))
+        out["decays"][dof] = {"natural_period_fd_s": tn, "damped_period_fd_s": td_expect,
+                              "period_td_s": d["period_s"], "period_error": d["period_s"] / td_expect - 1,
+                              "zeta_fd": zeta_fd, "zeta_td": d["damping_ratio"],
+                              "radiation": res.info["radiation"], "notes": list(res.info["notes"])}
+    if regular:
+        beta = math.pi / 2
+        for dof in ("heave", "roll"):
+            i = DOF_NAMES.index(dof)
+            wn = natural_frequency(model, ds, i)
+            w = 0.8 * wn  # off resonance: a steady state within 30 periods whatever the damping
+            amp = 0.01 * scale
+            rao = compute_rao(model, ds, headings=[beta], omega=np.array([w]))
+            expect = float(abs(rao.xi[0, 0, i])) * amp
+            T = 2 * math.pi / w
+            wf = WaveField.regular(amp, T, beta, g=g, water_depth=model.vessel.environment.water_depth)
+            opts = SimulationOptions(duration_s=30 * T, dt_s=T / 60.0, ramp_s=4 * T)
+            res = twin.simulate(wf, opts)
+            got = harmonic_amplitude(res.t, res.x[:, i], w, others=(wn,), t0=10 * T)
+            out["regular"][dof] = {"omega_rad_s": w, "wave_amplitude_m": amp, "rao_amplitude": expect,
+                                   "td_amplitude": got, "error": got / expect - 1 if expect > 0 else float("nan")}
+    out["total_s"] = time.perf_counter() - t0
+    return out
+
+
+def write_page(path: str | Path = "docs/validation_hulls.md", *, names=None) -> dict:
+    """Run the family and write the page; returns the numbers (also ``docs/validation/validation_hulls.json``)."""
+    from .report import json_clean
+
+    fam = hull_family()
+    names = list(fam) if names is None else list(names)
+    results = [run_hull(fam[n]) for n in names]
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    (path.parent / "validation").mkdir(exist_ok=True)
+    (path.parent / "validation" / "validation_hulls.json").write_text(json.dumps(json_clean(results), indent=1))
+    L = ["# Validation: hulls the project was not tuned on, at default settings", "",
+         "Generated by `./vtwin validate --part hulls` (`vtwin.validation_hulls`); every number below is computed in "
+         "the run that wrote this page. Each vessel file has no `hydrodynamics` block: grid and panels come from "
+         "the hull (`docs/vessel_file.md`, *Default BEM settings*), the database is checked and repaired, the "
+         "twin runs with its default radiation model. Tolerances are those of `tests/test_hull_family.py`.", "",
+         "| hull | grid rad/s | panel m | hull panels | database s | checks | repaired / noted |",
+         "|---|---|---|---|---|---|---|"]
+    for r in results:
+        g = r["grid_rad_s"]
+        L.append(f"| {r['name']}: {r['description']} | {g[0]:.3g}-{g[1]:.3g} x {g[2]} | {r['panel_size_m']:.3g} | "
+                 f"{r['hull_panels']} | {r['database_s']:.0f} | {'passed' if r['quality_ok'] else 'FAILED'} | "
+                 f"{'; '.join(r['quality_notes']) or 'nothing'} |")
+    L += ["", "## Free decays: time domain against frequency domain", "",
+          "Damped period expected T_n / sqrt(1 - zeta^2), T_n from w_n = sqrt(C / (M + A(w_n))); damping ratio "
+          "expected B(w_n) / b_cr of the DOF's own term (the decay also feels the coupled DOFs and the whole "
+          "B(w) curve, so zeta agrees only roughly).", "",
+          "| hull | DOF | T_n FD s | T_d expected s | T_d twin s | error | zeta FD | zeta twin | radiation |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        for dof, d in r["decays"].items():
+            L.append(f"| {r['name']} | {dof} | {d['natural_period_fd_s']:.4g} | {d['damped_period_fd_s']:.4g} | "
+                     f"{d['period_td_s']:.4g} | {100 * d['period_error']:+.2f} % | {d['zeta_fd']:.4f} | "
+                     f"{d['zeta_td']:.4f} | {d['radiation']} |")
+    L += ["", "## Regular beam waves: time domain against the RAO", "",
+          "Wave amplitude 1 % of the draft at 0.8 w_n; amplitude at the wave frequency by least squares over "
+          "periods 10-30 (the free oscillation at w_n and a drift fitted beside it).", "",
+          "| hull | DOF | omega rad/s | RAO x a | twin | error |", "|---|---|---|---|---|---|"]
+    for r in results:
+        for dof, d in r["regular"].items():
+            unit = "m" if dof == "heave" else "rad"
+            L.append(f"| {r['name']} | {dof} | {d['omega_rad_s']:.4g} | {d['rao_amplitude']:.4g} {unit} | "
+                     f"{d['td_amplitude']:.4g} {unit} | {100 * d['error']:+.2f} % |")
+    notes = sorted({n for r in results for d in r["decays"].values() for n in d["notes"]})
+    if notes:
+        L += ["", "## Notes of the runs", ""] + [f"- {n}" for n in notes]
+    L.append("")
+    path.write_text("\n".join(L))
+    return {"results": results, "path": str(path)}
