@@ -143,6 +143,7 @@ def cpu_s() -> float:
 
 def run_worker(spec_path: str):
     spec = json.loads(Path(spec_path).read_text())
+    started, load = time.strftime("%Y-%m-%d %H:%M:%S"), os.getloadavg()[0]
     from vtwin import bem
     from vtwin.model import bem_arguments, build_model
     model = build_model(spec["vessel_file"])
@@ -167,7 +168,8 @@ def run_worker(spec_path: str):
              X90=np.abs(X[:, 0, :]), X180=np.abs(X[:, 1, :]),
              beta_deg=np.degrees(beta[ib]))
     h = model.vessel.hydro
-    info = dict(solve_s=solve_s, cpu_s=cpu_s() - c0, rss_before_mb=before, peak_rss_mb=peak_rss_mb(),
+    info = dict(started=started, load_average_start=load, solve_s=solve_s, cpu_s=cpu_s() - c0,
+                rss_before_mb=before, peak_rss_mb=peak_rss_mb(),
                 hull_panels=int(ds.attrs["hull_panels"]), lid_panels=int(ds.attrs["lid_panels"]),
                 symmetry=str(ds.attrs["symmetry"]), lid_z=float(ds.attrs["lid_z"]), panel_size_m=float(h.panel_size),
                 omega_min=float(h.omega[0]), omega_max=float(h.omega[-1]), n_omega=int(h.omega.size),
@@ -183,7 +185,16 @@ def launch(vessel_file: Path, tag: str, tmp: Path, *, checked: bool = False):
     """Solve one vessel file in a fresh interpreter; (arrays, info) or (None, info with 'error')."""
     result = str(tmp / tag)
     spec = Path(result + ".spec.json")
-    spec.write_text(json.dumps({"vessel_file": str(vessel_file), "result": result, "checked": checked}))
+    text = json.dumps({"vessel_file": str(vessel_file), "vessel_text": Path(vessel_file).read_text(),
+                       "result": result, "checked": checked})
+    if (spec.exists() and spec.read_text() == text and Path(result + ".json").exists()
+            and Path(result + ".npz").exists()):        # --keep DIR of an interrupted run: reuse the solve
+        info = json.loads(Path(result + ".json").read_text())
+        info["reused"] = True
+        return dict(np.load(result + ".npz")), info
+    for stale in (Path(result + ".json"), Path(result + ".npz")):
+        stale.unlink(missing_ok=True)
+    spec.write_text(text)
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(REPO / "ros_ws" / "src" / "vtwin"), env.get("PYTHONPATH", "")])
     t0 = time.perf_counter()
@@ -198,6 +209,7 @@ def launch(vessel_file: Path, tag: str, tmp: Path, *, checked: bool = False):
         return None, dict(error=f"exit code {proc.returncode}: " + " | ".join(tail), wall_s=wall)
     info = json.loads(Path(result + ".json").read_text())
     info["wall_s"] = wall
+    Path(result + ".json").write_text(json.dumps(info))
     return dict(np.load(result + ".npz")), info
 
 
@@ -281,7 +293,7 @@ def run_hull(name, tmp: Path, *, coarse: bool, checked: bool):
     from vtwin.model import build_model
     doc = HULLS[name]()
     hdir = tmp / name
-    hdir.mkdir()
+    hdir.mkdir(exist_ok=True)
     f_def = write_doc(doc, hdir / "default.yaml")
     model = build_model(f_def)
     h = model.vessel.hydro
@@ -305,7 +317,8 @@ def run_hull(name, tmp: Path, *, coarse: bool, checked: bool):
         print(f"  {tag} ...", end="", flush=True)
         a, info = launch(f, f"{name}_{tag}", tmp, checked=checked)
         print(f" {fmt(info.get('wall_s'), '.1f')} s" + (f"  ERROR {info['error']}" if "error" in info else
-                                                       f" ({info['hull_panels']}+{info['lid_panels']} panels)"))
+                                                       f" ({info['hull_panels']}+{info['lid_panels']} panels)")
+              + (f" (reused from {info['started']})" if info.get("reused") else ""))
         hull["runs"][tag] = info
         arrays[tag] = a
     ref, ref_info = arrays.get("converged"), hull["runs"]["converged"]
@@ -351,7 +364,8 @@ def _err_rows(lines, hulls, key, interp_key):
 def table(hulls, solver):
     lines = []
     head = (f"{'hull':10s} {'setting':9s} {'panel m':>8s} {'n_w':>4s} {'panels':>10s} {'lid z':>7s} {'solve s':>8s} "
-            f"{'x conv':>7s} {'peak MB':>8s} {'+MB':>6s} {'max err':>8s} {'checked':>8s} {'flagged':>7s}")
+            f"{'x conv':>7s} {'cpu s':>7s} {'load':>5s} {'peak MB':>8s} {'+MB':>6s} {'max err':>8s} {'checked':>8s} "
+            f"{'flagged':>7s}")
     lines += [head, "-" * len(head)]
     for hu in hulls:
         for tag, r in hu["runs"].items():
@@ -361,9 +375,11 @@ def table(hulls, solver):
             lines.append(
                 f"{hu['name']:10s} {tag:9s} {r['panel_size_m']:8.4g} {r['n_omega']:4d} "
                 f"{str(r['hull_panels']) + '+' + str(r['lid_panels']):>10s} {r['lid_z']:7.3g} {r['solve_s']:8.1f} "
-                f"{fmt(r.get('time_ratio_to_converged'), '7.2f')} {r['peak_rss_mb']:8.0f} "
+                f"{fmt(r.get('time_ratio_to_converged'), '7.2f')} {r['cpu_s']:7.1f} {r['load_average_start']:5.2f} "
+                f"{r['peak_rss_mb']:8.0f} "
                 f"{r['peak_rss_mb'] - r['rss_before_mb']:6.0f} {fmt(r.get('max_error')):>8s} "
-                f"{fmt(r.get('max_error_checked')):>8s} {len(r['flagged_omega']):7d}")
+                f"{fmt(r.get('max_error_checked')):>8s} {len(r['flagged_omega']):7d}"
+                + (f"  (reused: solved {r['started']})" if r.get("reused") else ""))
     lines += ["", f"errors against converged in the wave band, per DOF (max over the band of |run - conv| / max over "
               f"the band of |conv|), databases as {solver} returns them; * > {FLAG:.0%}; - null by symmetry"]
     _err_rows(lines, hulls, "errors", "interp_errors")
@@ -394,12 +410,13 @@ def main(argv=None):
     ap.add_argument("--checked", action="store_true",
                     help="solve with vtwin.bem.solve_checked (re-solve and drop flagged frequencies) instead of solve")
     ap.add_argument("--save", action="store_true", help="write results/bem_defaults.json and .txt")
-    ap.add_argument("--keep", metavar="DIR", help="keep the vessel files and solved arrays in DIR (new or empty)")
+    ap.add_argument("--keep", metavar="DIR", help="keep the vessel files and solved arrays in DIR; solves already "
+                    "there for the same vessel file are reused (resume an interrupted run; marked in the report)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.worker:
         return run_worker(a.worker)
-    names = a.hull or (["model_box"] if a.quick else ["box120", "box_lb6", "model_box"])
+    names = a.hull or (["model_box"] if a.quick else ["box120", "model_box", "box_lb6"])
     if a.wtiv and "wtiv" not in names:
         names.append("wtiv")
     solver = "vtwin.bem.solve_checked" if a.checked else "vtwin.bem.solve"
@@ -422,7 +439,8 @@ def main(argv=None):
              f"machine: {report['machine']}; load average {report['load_average_start'][0]:.2f} at start, "
              f"{report['load_average_end'][0]:.2f} at end (the machine is shared); total {report['total_wall_s']:.0f} s",
              "wave band = middle 80 % of each hull's default grid; panels = hull + lid (lid z, m); solve s = the "
-             "solve in its own process; x conv = solve time / converged; peak MB = ru_maxrss of that process, "
+             "solve in its own process; x conv = solve time / converged; cpu s = its user + system time (all "
+             "threads); load = 1-min load average when it started; peak MB = ru_maxrss of that process, "
              "+MB = peak minus RSS before the solve (after imports); max err = max over A, B, X90, X180 and "
              "free DOFs; checked = the same without the frequencies hydrocheck flags; flagged = their number", ""]
     for hu in report["hulls"]:
