@@ -25,16 +25,22 @@ interpolated in omega to the run's grid (exact here: the converged grid contains
 * ``X90``, ``X180``: the same for ``|X_i|`` in beam (90 deg) and head (180 deg) seas; "-" where the
   force is null by symmetry (its converged maximum below 0.1 % of the largest force, or moment, of
   any DOF at either heading);
-* ``interp``: the default database linearly interpolated to the converged grid's in-between
+* ``intrp``: the default database linearly interpolated to the converged grid's in-between
   frequencies against the converged values there (max over A, B, X90, X180 of the same ratio): the
   panel error plus the error of interpolating the 30-point grid.
+
+Each database is also checked by ``vtwin.hydrocheck.check`` (negative damping, non-PSD damping,
+spikes); the frequencies it flags are listed, and the errors are given a second time with them
+dropped from both databases (what ``hydrocheck.repaired`` does in ``vtwin.bem.solve_checked``, the
+path ``vtwin.model.load_database`` takes; ``--checked`` solves with ``solve_checked`` itself).
 
 Usage::
 
     source scripts/env.sh
-    python benchmarks/bem_defaults.py            # 3 boxes, ~15 min (--wtiv adds the wtiv file: long)
+    python benchmarks/bem_defaults.py            # 3 boxes, ~14 min (--wtiv adds wtiv: +20 min or more)
     python benchmarks/bem_defaults.py --quick    # the model-scale box only, ~3 min
     python benchmarks/bem_defaults.py --save     # also writes results/bem_defaults.json + .txt
+    python benchmarks/bem_defaults.py --keep DIR # keep the solves; rerun with it to resume after a kill
 
 This is a benchmark, not a test: times depend on the machine and its load (recorded before and after).
 """
