@@ -20,6 +20,7 @@ import pytest
 from vtwin import bem, hydrodb
 from vtwin.errors import HydroDatabaseError
 from vtwin.mesh import PanelMesh
+from vtwin.validation_hulls import HULME_HEAVE
 
 RHO = 1025.0
 G = 9.81
@@ -54,24 +55,8 @@ def diag(ds, var, dof):
 # Floating hemisphere, Hulme (1982)
 # ---------------------------------------------------------------------------------------------
 
-# Hulme, A. (1982) "The wave forces acting on a floating hemisphere undergoing forced periodic
-# oscillations", J. Fluid Mech. 121, 443-463: heave added mass A33 / (rho 2/3 pi R^3) and damping
-# B33 / (rho 2/3 pi R^3 omega) against K R = omega^2 R / g (deep water).  Values from the table of
-# heave coefficients as transcribed in LHEEA/Hulme_Heaving_Sphere, file comparison/HulmeResult.dat
-# (a verification code of Ecole Centrale de Nantes; the transcription does not number the table;
-# another transcription labels the surge coefficients "table 2", so heave is presumably table 1).
-#            K R     A33     B33
-HULME_HEAVE = [
-    (0.1, 0.8627, 0.1816),
-    (0.3, 0.7157, 0.3254),
-    (0.5, 0.5861, 0.3391),
-    (0.8, 0.4698, 0.2899),
-    (1.0, 0.4284, 0.2484),
-    (1.6, 0.3871, 0.1469),
-    (2.0, 0.3884, 0.1031),
-    (2.5, 0.3988, 0.0674),
-    (3.0, 0.4111, 0.0452),
-]
+# Hulme, A. (1982), heave of the floating hemisphere: the table and its provenance are in
+# vtwin.validation_hulls (the hull-family page compares the buoy's default database with it too).
 # Tolerance: mesh convergence.  With this 20 x 40 sphere (400 immersed panels, lid on) capytaine
 # is 0.4-1.8 % above Hulme at every K R (A 1.4-1.7 %, B 0.4-1.8 %); 900 panels give about
 # 0.6-1.3 %, 1600 panels 0.5-1.0 % (measured while writing this test): the bias of flat

@@ -1,8 +1,8 @@
 """Hulls the project was not tuned on, at default settings (issue: any vessel).
 
-The same runs as ``docs/validation_hulls.md`` (``vtwin.validation_hulls``) for two hulls of the family
-(the other two are on the page): a flat 120 m barge in deep water and a 0.45 m basin section in 1 m of
-water.  No argument beyond the vessel document: grid, panels, checks and the radiation model are the
+The same runs as ``docs/validation_hulls.md`` (``vtwin.validation_hulls``) for three hulls of the family
+(the others are on the page): a flat 120 m barge in deep water, a 0.45 m basin section in 1 m of water and
+a spherical buoy given as a mesh file, whose heave coefficients are checked against Hulme (1982).  No argument beyond the vessel document: grid, panels, checks and the radiation model are the
 defaults.  Tolerances and their reasons are given with each assertion.
 """
 
@@ -13,12 +13,12 @@ import pytest
 from vtwin.validation_hulls import hull_family, run_hull
 
 
-@pytest.fixture(scope="module", params=["barge_120x36", "model_section"])
+@pytest.fixture(scope="module", params=["barge_120x36", "model_section", "buoy_sphere"])
 def hull(request, tmp_path_factory):
     mp = pytest.MonkeyPatch()
     mp.setenv("VTWIN_CACHE_DIR", str(tmp_path_factory.mktemp("hydrodb")))
     try:
-        yield run_hull(hull_family()[request.param])
+        yield run_hull(hull_family(tmp_path_factory.mktemp("meshes"))[request.param])
     finally:
         mp.undo()
 
@@ -31,12 +31,13 @@ def test_database_passes_the_checks(hull):
 
 @pytest.mark.slow
 def test_decay_periods_match_the_frequency_domain(hull):
-    # roll: light damping, A44 nearly constant near w_n: the free decay oscillates at the damped natural
-    # frequency within 2 % (measured -0.9 % barge); heave: zeta 0.1-0.2 and A33(w) steep, so the transient
-    # does not oscillate exactly at the frequency of A(w_n): 8 % (measured -5.5 % barge)
-    tol = {"roll": 0.02, "heave": 0.08}
+    # a free decay is a transient: the more it is damped, the wider the band of frequencies it spans and
+    # the more A(w) varies across it, so it does not oscillate exactly at the frequency of A(w_n).
+    # Tolerance 2 % + zeta / 2: lightly damped roll within 2 % (measured -0.9 % barge), heave of the barge
+    # (zeta 0.15) within 9.7 % (measured -5.5 %), roll of the buoy (zeta 0.10, A44 about G = A22 arm^2
+    # steep in w) within 7.1 % (measured +4.7 %)
     for dof, d in hull["decays"].items():
-        assert abs(d["period_error"]) < tol[dof], (hull["name"], dof, d)
+        assert abs(d["period_error"]) < 0.02 + 0.5 * d["zeta_fd"], (hull["name"], dof, d)
 
 
 @pytest.mark.slow
@@ -55,3 +56,16 @@ def test_regular_wave_response_matches_the_rao(hull):
     # least-squares separation from the free oscillation take the rest)
     for dof, d in hull["regular"].items():
         assert abs(d["error"]) < 0.05, (hull["name"], dof, d)
+
+
+@pytest.mark.slow
+def test_buoy_heave_matches_hulme(hull):
+    # the buoy's database at default settings (its mesh file: 400 immersed panels, as test_bem's hemisphere)
+    # against Hulme's floating hemisphere; 3 %: the mesh-convergence bias of that mesh is 0.4-1.8 %
+    # (test_bem.HULME_RTOL), and linear interpolation of the 45-frequency grid to his K R adds < 0.5 %
+    if "hulme" not in hull:
+        pytest.skip("only the buoy has published coefficients")
+    rows = hull["hulme"]["rows"]
+    assert len(rows) >= 6, rows  # K R 0.1-2.5 lie inside the default grid
+    for r in rows:
+        assert abs(r["a_error"]) < 0.03 and abs(r["b_error"]) < 0.03, r

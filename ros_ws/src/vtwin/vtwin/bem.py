@@ -568,7 +568,7 @@ def solve_checked(mesh: PanelMesh, *, free=None, panel_size: float | None = None
     ds = solve(mesh, progress=progress, name=name, **kwargs)
     rep = hydrocheck.check(ds, free=free)
     bad = [b["omega_rad_s"] for b in rep["bad_frequencies"]]
-    notes = []
+    notes, fixed_sets = [], []  # a re-solve note is kept only if its frequencies survive the final repair
     if bad and kwargs.get("lid", True):
         om = np.asarray(ds.omega.values, float)
         good = om[~np.isin(om, bad)]
@@ -598,8 +598,11 @@ def solve_checked(mesh: PanelMesh, *, free=None, panel_size: float | None = None
                              f"z = {redo.attrs['lid_z']:.3g} m (the first solve failed the checks there: "
                              + "; ".join(hydrocheck.describe(b) for b in rep["bad_frequencies"]
                                          if b["omega_rad_s"] in fixed) + ")")
+                fixed_sets.append(fixed)
             ds = merged
     out = hydrocheck.repaired(ds, free=free, source=name, panel_size=panel_size)
+    kept = set(np.round(np.asarray(out.omega.values, float), 12))
+    notes = [n for n, ws in zip(notes, fixed_sets) if all(round(w, 12) in kept for w in ws)]
     if notes:
         import json as _json
 

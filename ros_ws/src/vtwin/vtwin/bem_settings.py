@@ -19,7 +19,9 @@ and frequencies sqrt(50) = 7.1x higher, as Froude scaling requires):
   shallow hull is capped at waves of 0.4 beams (k B = 15), shorter than any that move it;
 * in finite depth ``k_lo >= KH_MIN / h``: capytaine's finite-depth Green function is not evaluated
   for k h < 0.1 (it fails there); the margin keeps rounding off the limit;
-* the frequencies follow from the linear dispersion relation; ``N_OMEGA`` of them, equally spaced.
+* the frequencies follow from the linear dispersion relation; ``N_OMEGA`` = 45 of them, equally spaced
+  (``benchmarks/bem_defaults.py``: with 30, linear interpolation between them missed the head-seas surge
+  excitation dip by 6-8 % of its peak on two boxes; the error falls as the square of the spacing).
 
 :func:`cover_natural_frequencies` then widens the range so that every natural frequency of the free
 heave, roll and pitch (and the moored horizontal ones) lies inside ``[w_lo * NAT_MARGIN, w_hi /
@@ -52,7 +54,7 @@ K_LO_B = 0.04
 K_HI_T = 2.5
 K_HI_B = 15.0
 KH_MIN = 0.15
-N_OMEGA = 30
+N_OMEGA = 45
 NAT_MARGIN = 1.5
 LAMBDA_FRACTION = 0.2
 DRAFT_PANELS = 4

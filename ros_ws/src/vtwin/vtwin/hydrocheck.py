@@ -16,7 +16,9 @@ Checks (all per frequency; each threshold is stated with the data it was set on 
                        -PSD_TOL
 ``symmetry``           |A_ij - A_ji| and |B_ij - B_ji| below SYM_TOL sqrt(peak_ii peak_jj) over the
                        free DOFs (reciprocity; the indirect BIE is not exactly symmetric: 0.016-0.046
-                       on the reference vessels, 0.05 on a 120 m box at its default panels)
+                       on the reference vessels, 0.05-0.12 on boxes at their default panels, largest
+                       for sway-roll about a CoG near the waterline).  Advisory: a note, not a
+                       failure, since the radiation model and the RAOs use (A + A^T) / 2
 ``a_inf``              A_inf against the high-frequency A(w) through the Kramers-Kronig relation
                        A(w) = A_inf + (2 / pi) PV int_0^inf B(v) / (v^2 - w^2) dv, with B continued
                        as in :func:`vtwin.radiation.retardation_kernel` (quadratic to 0, w^-3 above
@@ -34,9 +36,9 @@ Checks (all per frequency; each threshold is stated with the data it was set on 
 
 Failures at a frequency (negative diagonal damping, a non-PSD damping matrix, a spike) make that
 frequency *bad*.  :func:`repaired` drops bad interior frequencies (the database stays usable by
-linear interpolation between its neighbours) and notes each: frequency, check, DOF, value.  A database
-whose bad frequencies are more than a quarter of its grid, or its highest frequencies, is reported
-``sound: false`` with the fix that would help (finer panels, a narrower grid).
+linear interpolation between its neighbours; dropped highest frequencies shorten the grid) and notes
+each: frequency, check, DOF, value.  A database whose bad frequencies are more than a quarter of its
+grid is reported ``sound: false`` with the fix that would help (finer panels, a narrower grid).
 """
 
 from __future__ import annotations
@@ -60,6 +62,9 @@ HASKIND_MIN_B = 0.10
 SPIKE_TOL = 0.08
 SPIKE_FACTOR = 8.0
 MAX_BAD_FRACTION = 0.25
+NEGLIGIBLE = 1e-8
+ADVISORY = ("symmetry",)
+"""Checks reported (with a note) that do not make a database fail: the twin symmetrises A and B."""
 MAX_DIRECTION_STEP = math.radians(30.0) + 1e-9
 
 
@@ -193,8 +198,12 @@ def check(ds: xr.Dataset, *, free=None) -> dict:
     def flag(k, check_name, dof, value):
         bad.setdefault(int(k), []).append({"check": check_name, "dof": dof, "value": float(value)})
 
-    # damping diagonal
+    # damping diagonal; a DOF whose damping is at round-off level (yaw of a body of revolution: 1e-15 of
+    # rho V w l^2) has none, and its sign is noise: it is left out of every check
     pb = _peaks(B)
+    vol = max(float(np.max(np.abs(A_inf.diagonal()[:3]))) / float(ds.attrs["rho"]), 1e-30)
+    ell2 = np.array([1.0, 1.0, 1.0, vol ** (2 / 3), vol ** (2 / 3), vol ** (2 / 3)])
+    pb = np.where(pb > NEGLIGIBLE * float(ds.attrs["rho"]) * vol * float(om[-1]) * ell2, pb, 0.0)
     worst = {"value": 0.0}
     for i in range(6):
         if pb[i] == 0:
@@ -260,7 +269,7 @@ def check(ds: xr.Dataset, *, free=None) -> dict:
     # interference lobes that a coarse grid samples as sharply as a spike
     spikes = []
     uniq = np.flatnonzero(np.concatenate([[True], np.diff(om) > 1e-9 * (om[-1] - om[0])]))
-    series = [(f"A_{DOF_NAMES[i]}", A[:, i, i], DOF_NAMES[i]) for i in range(6)]
+    series = [(f"A_{DOF_NAMES[i]}", A[:, i, i], DOF_NAMES[i]) for i in range(6) if pb[i] > 0]
     series += [(f"B_{DOF_NAMES[i]}", B[:, i, i], DOF_NAMES[i]) for i in range(6) if pb[i] > 0]
     for label, y, dof in series:
         for k, dv in zip(*_spikes(om[uniq], y[uniq])):
@@ -273,7 +282,7 @@ def check(ds: xr.Dataset, *, free=None) -> dict:
                                            for f in b["failures"])]
     return {"schema": SCHEMA, "n_omega": int(om.size), "omega_rad_s": [float(om[0]), float(om[-1])],
             "checks": checks, "bad_frequencies": bad_list, "ok": not relevant and all(
-                c.get("ok") is not False for c in checks.values())}
+                c.get("ok") is not False for name, c in checks.items() if name not in ADVISORY)}
 
 
 def describe(b) -> str:
@@ -296,7 +305,9 @@ def repaired(ds: xr.Dataset, *, free=None, source: str = "database", panel_size:
     rep = check(ds, free=free)
     notes = []
     out = ds
-    bad = [b for b in rep["bad_frequencies"]]
+    fr = np.ones(6, bool) if free is None else np.asarray(free, bool)
+    bad = [b for b in rep["bad_frequencies"]  # failures of held DOFs never act on the twin: kept
+           if any(f["dof"] == "coupled" or fr[DOF_NAMES.index(f["dof"])] for f in b["failures"])]
     om = np.asarray(ds.omega.values, float)
     sound = True
     if bad:
@@ -308,13 +319,15 @@ def repaired(ds: xr.Dataset, *, free=None, source: str = "database", panel_size:
             out = ds.isel(omega=np.flatnonzero(keep))
         for b in bad:
             notes.append(f"{source}: dropped {describe(b)}")
-        if frac > MAX_BAD_FRACTION or top >= 2 or np.count_nonzero(keep) < 4:
+        if top >= 2 and np.count_nonzero(keep) >= 4:
+            notes.append(f"{source}: the grid now ends at {float(om[keep][-1]):.4g} rad/s (its highest frequencies "
+                         "failed the checks); above it the radiation memory follows its high-frequency tail")
+        if frac > MAX_BAD_FRACTION or np.count_nonzero(keep) < 4:
             sound = False
             fix = (f"rebuild with finer panels (hydrodynamics.panel_size_m: {0.7 * panel_size:.3g})"
                    if panel_size else "re-solve it with finer panels")
-            notes.append(f"{source}: {len(drop)} of {om.size} frequencies failed the checks"
-                         f"{', among them the highest' if top >= 2 else ''}: it cannot be made sound by "
-                         f"dropping them; {fix} or stop the grid below {min(drop):.3g} rad/s")
+            notes.append(f"{source}: {len(drop)} of {om.size} frequencies failed the checks: it cannot be made "
+                         f"sound by dropping them; {fix} or stop the grid below {min(drop):.3g} rad/s")
         after = check(out, free=free) if out is not ds else rep
     else:
         after = rep

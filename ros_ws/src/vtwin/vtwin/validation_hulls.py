@@ -9,6 +9,8 @@ hull the page shows
 * heave and roll free decays of the time-domain twin against the frequency domain: the damped period
   against T_n / sqrt(1 - zeta^2) with T_n from w_n = sqrt(C / (M + A(w_n))), and the damping ratio
   against B(w_n) / (2 sqrt((M + A(w_n)) C)) (uncoupled, of the DOF's own term);
+* for the spherical buoy (a ``hull.mesh_file`` hull), heave added mass and damping against Hulme's
+  published coefficients of the floating hemisphere;
 * the amplitude of heave and roll in regular beam waves of small amplitude at 0.8 w_n (least squares
   at the wave frequency over periods 10-30, with the free oscillation at w_n and a drift fitted beside
   it) against the RAO at that frequency.
@@ -51,10 +53,84 @@ def _box(name, L, B, D, T, kg, r, *, bilge=0.0, depth=float("inf"), rho=1025.0, 
     }
 
 
-def hull_family() -> dict:
-    """name -> vessel document.  Proportions span L/B 2-8 and B/T 2-6, full and model scale, deep and
-    finite water, sharp and round bilges; KG and radii are typical of each type, not fitted."""
+# Hulme, A. (1982) "The wave forces acting on a floating hemisphere undergoing forced periodic
+# oscillations", J. Fluid Mech. 121, 443-463: heave added mass A33 / (rho 2/3 pi R^3) and damping
+# B33 / (rho 2/3 pi R^3 omega) against K R = omega^2 R / g (deep water).  Values from the table of
+# heave coefficients as transcribed in LHEEA/Hulme_Heaving_Sphere, file comparison/HulmeResult.dat
+# (a verification code of Ecole Centrale de Nantes; the transcription does not number the table;
+# another transcription labels the surge coefficients "table 2", so heave is presumably table 1).
+#            K R     A33     B33
+HULME_HEAVE = [
+    (0.1, 0.8627, 0.1816),
+    (0.3, 0.7157, 0.3254),
+    (0.5, 0.5861, 0.3391),
+    (0.8, 0.4698, 0.2899),
+    (1.0, 0.4284, 0.2484),
+    (1.6, 0.3871, 0.1469),
+    (2.0, 0.3884, 0.1031),
+    (2.5, 0.3988, 0.0674),
+    (3.0, 0.4111, 0.0452),
+]
+
+
+def write_gdf(path: Path, vertices: np.ndarray, faces: np.ndarray, title: str = "vtwin") -> Path:
+    """A WAMIT .gdf panel file (ULEN 1, no symmetry; triangles repeat their last vertex)."""
+    lines = [title, "1.0 9.81", "0 0", str(len(faces))]
+    for f in faces:
+        idx = list(f) if len(f) == 4 else [f[0], f[1], f[2], f[2]]
+        lines += [" ".join(f"{c:.9g}" for c in vertices[i]) for i in idx]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _buoy(workdir: Path) -> dict:
+    """A spherical buoy of radius 5 m floating at its centre, from a mesh file (``hull.mesh_file``)."""
+    from .bem import _capytaine
+
+    R = 5.0
+    m = _capytaine().mesh_sphere(radius=R, center=(0.0, 0.0, R), resolution=(20, 40), name="buoy")
+    path = write_gdf(Path(workdir) / "buoy_sphere_r5.gdf", np.asarray(m.vertices), np.asarray(m.faces),
+                     "sphere of radius 5 m, centre 5 m above the baseline")
     return {
+        "schema": "vessel/1", "name": "buoy_sphere", "description": "spherical buoy R 5 m at half immersion (mesh file)",
+        "source": "vtwin.validation_hulls; heave coefficients against Hulme (1982)",
+        "environment": {"water_density_kg_m3": 1025.0, "gravity_m_s2": 9.81, "water_depth_m": float("inf")},
+        "hull": {"mesh_file": str(path), "length_between_perpendiculars_m": 2 * R, "depth_m": 2 * R},
+        "loading": {"draft_m": R, "cog_m": [0.0, 0.0, 0.6 * R], "radii_of_gyration_m": [0.5 * R, 0.5 * R, 0.5 * R],
+                    "free_dofs": ["heave", "roll"]},
+        "points": {"top": [0.0, 0.0, 2 * R]},
+    }
+
+
+def _wigley(name="wigley_80x12", L=80.0, B=12.0, T=5.0, D=8.0) -> dict:
+    """A ship-like ``hull.offsets`` hull: Wigley's parabolic form y = B/2 (1 - (2 xi)^2)(1 - (1 - z/T)^2)
+    below the waterline (xi = x / L - 1/2), wall-sided above it."""
+    xs = np.linspace(0.0, L, 21)
+    zs = np.unique(np.concatenate([np.linspace(0.0, T, 11), [D]]))
+    xi = xs / L - 0.5
+    zz = np.minimum(zs, T)
+    hb = 0.5 * B * np.outer(1 - (2 * xi) ** 2, 1 - (1 - zz / T) ** 2)
+    hb = np.maximum(hb, 0.0)
+    cb = 4.0 / 9.0  # block coefficient of the Wigley form: (2/3) x (2/3)
+    return {
+        "schema": "vessel/1", "name": name, "description": f"Wigley hull {L:g} x {B:g} m, T {T:g} m (offsets)",
+        "source": "vtwin.validation_hulls: Wigley's analytic hull form, not tuned",
+        "environment": {"water_density_kg_m3": 1025.0, "gravity_m_s2": 9.81, "water_depth_m": float("inf")},
+        "hull": {"offsets": {"stations_x_m": xs.tolist(), "waterlines_z_m": zs.tolist(),
+                             "half_breadths_m": hb.round(6).tolist()}},
+        "loading": {"draft_m": T, "cog_m": [L / 2, 0.0, 0.8 * T], "radii_of_gyration_m": [0.35 * B, 0.25 * L, 0.25 * L],
+                    "free_dofs": ["sway", "heave", "roll", "pitch"]},
+        "mooring": {"horizontal_stiffness": {"surge_N_m": 0.0, "sway_N_m": 1e-3 * 1025 * cb * L * B * T * 9.81 / B,
+                                             "yaw_N_m_rad": 0.0}},
+        "points": {"bow": [L, 0.0, D]},
+    }
+
+
+def hull_family(workdir: str | Path | None = None) -> dict:
+    """name -> vessel document.  Proportions span L/B 2-8 and B/T 2-6, full and model scale, deep and
+    finite water, sharp and round bilges, box, offsets and mesh-file hulls; KG and radii are typical of
+    each type, not fitted.  ``workdir`` receives the mesh file of the buoy (left out without it)."""
+    fam = {
         "barge_120x36": _box("barge_120x36", 120.0, 36.0, 16.0, 7.0, 14.9, (12.6, 33.0, 34.0),
                              description="flat barge, L/B 3.3, B/T 5.1"),
         "pontoon_48x24": _box("pontoon_48x24", 48.0, 24.0, 12.0, 4.0, 7.0, (8.4, 14.0, 15.0), bilge=1.5,
@@ -64,7 +140,29 @@ def hull_family() -> dict:
         "model_section": _box("model_section", 0.90, 0.45, 0.30, 0.15, 0.17, (0.16, 0.27, 0.28), bilge=0.03,
                               depth=1.0, rho=1000.0,
                               description="basin model section 0.9 x 0.45 m in 1.0 m of water, B/T 3"),
+        "wigley_80x12": _wigley(),
     }
+    if workdir is not None:
+        fam["buoy_sphere"] = _buoy(Path(workdir))
+    return fam
+
+
+def hulme_comparison(model, ds) -> dict | None:
+    """Heave A33 and B33 of a hemisphere (the buoy) against Hulme's table at his K R inside the grid."""
+    R = model.vessel.loading.draft_aft
+    rho, g = model.vessel.environment.water_density, model.vessel.environment.gravity
+    vol = 2.0 / 3.0 * math.pi * R ** 3
+    om = ds.omega.values
+    rows = []
+    for kr, a_ref, b_ref in HULME_HEAVE:
+        w = math.sqrt(kr * g / R)
+        if not om[0] <= w <= om[-1]:
+            continue
+        a = float(np.interp(w, om, ds.added_mass.values[:, 2, 2])) / (rho * vol)
+        b = float(np.interp(w, om, ds.radiation_damping.values[:, 2, 2])) / (rho * vol * w)
+        rows.append({"kR": kr, "a33": a, "a33_hulme": a_ref, "b33": b, "b33_hulme": b_ref,
+                     "a_error": a / a_ref - 1, "b_error": b / b_ref - 1})
+    return {"rows": rows, "max_error": max((max(abs(r["a_error"]), abs(r["b_error"])) for r in rows), default=None)}
 
 
 def harmonic_amplitude(t, x, w, *, others=(), t0=0.0) -> float:
@@ -83,7 +181,7 @@ def harmonic_amplitude(t, x, w, *, others=(), t0=0.0) -> float:
 def run_hull(doc: dict, *, regular: bool = True) -> dict:
     """The measurements of one hull (JSON-able; see the module docstring)."""
     t0 = time.perf_counter()
-    vessel = parse_vessel(copy.deepcopy(doc), source=doc["name"])
+    vessel = parse_vessel(copy.deepcopy(doc), source=doc["name"], base=Path.cwd())
     model = build_model(vessel)
     ds = load_database(model, progress=False)
     quality = json.loads(ds.attrs["quality"])["after_repair"]
@@ -95,6 +193,8 @@ def run_hull(doc: dict, *, regular: bool = True) -> dict:
            "panel_size_m": float(h.panel_size), "hull_panels": int(ds.attrs.get("hull_panels", 0)),
            "database_s": t_db, "quality_ok": bool(quality["ok"]), "quality_notes": notes_of(ds),
            "checks": {k: c.get("ok") for k, c in quality["checks"].items()}, "decays": {}, "regular": {}}
+    if "mesh_file" in doc["hull"] and doc["name"].startswith("buoy_sphere"):
+        out["hulme"] = hulme_comparison(model, ds)
     g = model.vessel.environment.gravity
     scale = model.vessel.loading.draft_aft
     for dof, x0 in (("heave", 0.1 * scale), ("roll", math.radians(3.0))):
@@ -135,9 +235,12 @@ def write_page(path: str | Path = "docs/validation_hulls.md", *, names=None) -> 
     """Run the family and write the page; returns the numbers (also ``docs/validation/validation_hulls.json``)."""
     from .report import json_clean
 
-    fam = hull_family()
-    names = list(fam) if names is None else list(names)
-    results = [run_hull(fam[n]) for n in names]
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="vtwin-hulls-") as work:
+        fam = hull_family(work)
+        names = list(fam) if names is None else list(names)
+        results = [run_hull(fam[n]) for n in names]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     (path.parent / "validation").mkdir(exist_ok=True)
@@ -174,6 +277,15 @@ def write_page(path: str | Path = "docs/validation_hulls.md", *, names=None) -> 
             unit = "m" if dof == "heave" else "rad"
             L.append(f"| {r['name']} | {dof} | {d['omega_rad_s']:.4g} | {d['rao_amplitude']:.4g} {unit} | "
                      f"{d['td_amplitude']:.4g} {unit} | {100 * d['error']:+.2f} % |")
+    for r in results:
+        if r.get("hulme"):
+            L += ["", f"## {r['name']}: heave against Hulme (1982), floating hemisphere", "",
+                  "A33 / (rho 2/3 pi R^3) and B33 / (rho 2/3 pi R^3 omega) of the default database (the mesh file's "
+                  "400 immersed panels), interpolated to Hulme's K R inside the grid.", "",
+                  "| K R | A33 | Hulme | error | B33 | Hulme | error |", "|---|---|---|---|---|---|---|"]
+            for x in r["hulme"]["rows"]:
+                L.append(f"| {x['kR']:g} | {x['a33']:.4f} | {x['a33_hulme']:.4f} | {100 * x['a_error']:+.2f} % | "
+                         f"{x['b33']:.4f} | {x['b33_hulme']:.4f} | {100 * x['b_error']:+.2f} % |")
     notes = sorted({n for r in results for d in r["decays"].values() for n in d["notes"]})
     if notes:
         L += ["", "## Notes of the runs", ""] + [f"- {n}" for n in notes]
