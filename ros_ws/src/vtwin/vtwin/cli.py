@@ -339,6 +339,8 @@ def cmd_simulate(args):
     model, ds = _model_and_db(args.vessel)
     twin = TimeDomainTwin(model, ds, strict_radiation=args.strict_radiation)
     waves, kind = _waves_from_args(args, model, ds)
+    if args.dt_s is None:
+        args.dt_s = twin.default_dt(args.radiation, waves)
     opts = SimulationOptions(duration_s=args.duration_s, dt_s=args.dt_s, nonlinear=args.nonlinear,
                              radiation=args.radiation, wells=args.wells, ramp_s=args.ramp_s,
                              viscous_model=args.viscous_model)
@@ -416,6 +418,8 @@ def cmd_decay(args):
     if args.dof != "heave" and args.initial_deg is None:
         raise ValueError(f"{args.dof} decay needs --initial-deg")
     x0 = args.initial_m if args.dof == "heave" else math.radians(args.initial_deg)
+    if args.dt_s is None:
+        args.dt_s = twin.default_dt(args.radiation)
     res, ana = decay_test(twin, args.dof, x0, nonlinear=args.nonlinear, wells=args.wells, dt_s=args.dt_s,
                           duration_s=args.duration_s, radiation=args.radiation)
     d = ana.as_dict()
@@ -618,7 +622,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--regular-amplitude-m", type=float, help="regular waves of this amplitude instead of JONSWAP")
     p.add_argument("--regular-period-s", type=float)
     p.add_argument("--duration-s", type=float, default=1200.0)
-    p.add_argument("--dt-s", type=float, default=0.1)
+    p.add_argument("--dt-s", type=float, default=None,
+                   help="time step, s (default: 0.1 s, smaller for small or fast hulls: TimeDomainTwin.default_dt)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--components", type=int, default=200, help="wave components (jittered method)")
     p.add_argument("--components-method", choices=("fft", "jittered"),
@@ -647,7 +652,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--nonlinear", action="store_true")
     p.add_argument("--wells", choices=("static", "dynamic"), default="static")
     p.add_argument("--radiation", choices=("state_space", "convolution"), default="state_space")
-    p.add_argument("--dt-s", type=float, default=0.1)
+    p.add_argument("--dt-s", type=float, default=None,
+                   help="time step, s (default: 0.1 s, smaller for small or fast hulls: TimeDomainTwin.default_dt)")
     p.add_argument("--duration-s", type=float, help="default: 12 natural periods")
     p.add_argument("--json", action="store_true")
     p.add_argument("--strict-radiation", action="store_true",

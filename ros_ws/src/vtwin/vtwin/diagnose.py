@@ -121,6 +121,24 @@ def split_trial(trial: TrialData) -> list[TrialData]:
 
 
 # ----------------------------------------------------------------------------- twin variants
+def _with_resolved_hydro(doc: dict, base_dir) -> dict:
+    """The document with the BEM grid and panel size the twin was built with written out.
+
+    A file that leaves them to the defaults (``vtwin.bem_settings``) would otherwise get them again for
+    every variant, and a variant whose natural frequencies move (GM, inertia) could get a wider grid: a
+    different database for what is the same hull.  Written out, every variant shares the twin's database
+    (moved to its CoG by ``vtwin.model.derived_database``).
+    """
+    h = dict(doc.get("hydrodynamics") or {})
+    if "omega_rad_s" in h and "panel_size_m" in h:
+        return doc
+    model = build_model(parse_vessel(doc, source="twin", base=base_dir))
+    hs = model.vessel.hydro
+    h.setdefault("omega_rad_s", [float(w) for w in hs.omega])
+    h.setdefault("panel_size_m", float(hs.panel_size))
+    return {**doc, "hydrodynamics": h}
+
+
 @dataclass
 class _Variant:
     doc: dict
@@ -154,7 +172,7 @@ class Workspace:
         self._dyn: dict = {}
         self.notes: list = []
         self.replays = 0
-        self.base = self.variant(doc)
+        self.base = self.variant(_with_resolved_hydro(doc, base_dir))
         self.chan = {tr.name: self._channels(tr) for tr in trials}
 
     # -- variants and runs

@@ -25,7 +25,7 @@ from . import DOF_NAMES, hydrodb
 from .errors import HydroDatabaseError
 from .hydrostatics import HydrostaticModel, Hydrostatics, check_displacement
 from .mesh import PanelMesh
-from .vessel import MeshFileHull, Vessel, load_vessel
+from .vessel import MeshFileHull, Vessel, hull_extent, load_vessel
 
 LOG = logging.getLogger(__name__)
 
@@ -124,8 +124,6 @@ def _cover_natural_frequencies(vessel: Vessel, hs: Hydrostatics) -> Vessel:
         return vessel
     hydro = replace(vessel.hydro, omega=omega, notes=vessel.hydro.notes + tuple(notes))
     if "panel_size" in hydro.auto and omega[-1] > vessel.hydro.omega[-1] and not isinstance(vessel.hull, MeshFileHull):
-        from .vessel import hull_extent
-
         ps, why = bs.default_panel_size(*hull_extent(vessel.hull, vessel.lpp, vessel.mean_draft), float(omega[-1]),
                                         g=env.gravity, depth=env.water_depth)
         hydro = replace(hydro, panel_size=ps, notes=hydro.notes + tuple(why))

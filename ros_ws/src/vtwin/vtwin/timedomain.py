@@ -786,6 +786,36 @@ class TimeDomainTwin:
             return "convolution"
         return requested
 
+    def default_dt(self, radiation: str = "state_space", waves: WaveField | None = None,
+                   cap_s: float = 0.1) -> float:
+        """A time step for this vessel when none is given, s: the smallest of ``cap_s`` (0.1 s, what a
+        full-scale vessel has always run at), 1/40 of the shortest natural period of the free heave, roll and
+        pitch, 80 % of the RK4 stability limit 2.5 / |lambda|_max of the linearised twin (radiation states
+        included), and 10 steps per period of the highest wave frequency.  A 1:50 model gets a step about
+        7 times smaller, as Froude scaling wants."""
+        from .response import natural_frequency
+
+        mode = self.radiation_mode(radiation)
+        if mode == "state_space":
+            rad = self.radiation
+            Ar, Br, Cr = rad.Ar, rad.Br, rad.Cr
+        else:
+            Ar, Br, Cr = np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((6, 0))
+        _, Minv = self.mass_matrices(mode)
+        A = _linear_system(Minv, self.K, np.zeros((6, 6)), Ar, Br, Cr, self.model.free)
+        lam = np.linalg.eigvals(A) if A.size else np.zeros(0)
+        dt = float(cap_s)
+        if lam.size:
+            dt = min(dt, 0.8 * 2.5 / float(np.max(np.abs(lam))))
+        for i in (2, 3, 4):
+            if self.model.free[i]:
+                wn = natural_frequency(self.model, self.ds, i)
+                if np.isfinite(wn) and wn > 0:
+                    dt = min(dt, 2 * math.pi / wn / 40.0)
+        if waves is not None and waves.n:
+            dt = min(dt, 0.95 * math.pi / 5 / float(waves.omega.max()))
+        return dt
+
     def _kernel_table(self, dt: float) -> np.ndarray:
         """K(m dt/2) for the convolution reference, (n_lag, 6, 6) [force i, motion j], truncated where
         every |K_ij| has fallen below 1e-3 of its scale (``vtwin.radiation.kernel_length``, the rule of

@@ -203,7 +203,7 @@ def run_hull(doc: dict, *, regular: bool = True) -> dict:
         bc = critical_damping(model, ds, i)
         zeta_fd = float(np.interp(wn, ds.omega.values, ds.radiation_damping.values[:, i, i]) / bc)
         tn = 2 * math.pi / wn
-        dt = tn / 80.0
+        dt = min(tn / 80.0, twin.default_dt())
         res, ana = decay_test(twin, dof, x0, dt_s=dt, duration_s=12 * tn)
         d = ana.as_dict()
         td_expect = tn / math.sqrt(max(1 - zeta_fd ** 2, 1e-6))
@@ -222,7 +222,7 @@ def run_hull(doc: dict, *, regular: bool = True) -> dict:
             expect = float(abs(rao.xi[0, 0, i])) * amp
             T = 2 * math.pi / w
             wf = WaveField.regular(amp, T, beta, g=g, water_depth=model.vessel.environment.water_depth)
-            opts = SimulationOptions(duration_s=30 * T, dt_s=T / 60.0, ramp_s=4 * T)
+            opts = SimulationOptions(duration_s=30 * T, dt_s=min(T / 60.0, twin.default_dt(waves=wf)), ramp_s=4 * T)
             res = twin.simulate(wf, opts)
             got = harmonic_amplitude(res.t, res.x[:, i], w, others=(wn,), t0=10 * T)
             out["regular"][dof] = {"omega_rad_s": w, "wave_amplitude_m": amp, "rao_amplitude": expect,
