@@ -77,7 +77,8 @@ def test_wamit_files_end_to_end(two_frames, tmp_path, capsys):
     nc = tmp_path / "office.nc"
     assert main(["import-wamit", str(tmp_path / "office"), "--out", str(nc), "--rho", "1025",
                  "--g", "9.81", "--rotation-center-m", "0", "0", "0"]) == 0
-    capsys.readouterr()
+    printed = capsys.readouterr().out
+    assert "checks: passed" in printed and "haskind" in printed  # an import is checked as it is read
     doc = yaml.safe_load(p.read_text())
     doc["hydrodynamics"].update(database=str(nc), database_origin_m=origin_body.tolist())
     q = tmp_path / "office.yaml"

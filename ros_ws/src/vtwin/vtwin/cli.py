@@ -295,7 +295,17 @@ def cmd_import_wamit(args):
     ds = read_wamit(args.prefix, rho=args.rho, g=args.g, ulen=args.ulen, water_depth=args.water_depth_m,
                     rotation_center=tuple(args.rotation_center_m))
     hydrodb.save(ds, args.out)
-    _emit(args, {"path": args.out, "n_omega": int(ds.sizes["omega"])}, f"database written to {args.out}")
+    from .hydrocheck import check
+
+    rep = check(ds)  # the file holds the import as read; failing frequencies are dropped where it is used
+    lines = [f"database written to {args.out}",
+             f"  checks: {'passed' if rep['ok'] else 'FAILED'}"
+             + (f" ({len(rep['bad_frequencies'])} frequencies fail: they are dropped, with a note, wherever the "
+                "database is used)" if rep["bad_frequencies"] else "")]
+    lines += [f"    {name:17s} {_check_line(name, c)}" for name, c in rep["checks"].items()]
+    _emit(args, {"path": args.out, "n_omega": int(ds.sizes["omega"]),
+                 "quality": {"ok": bool(rep["ok"]), "checks": rep["checks"], "bad_frequencies": rep["bad_frequencies"]}},
+          "\n".join(lines))
 
 
 def _waves_from_args(args, model, ds):

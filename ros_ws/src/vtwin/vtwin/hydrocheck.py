@@ -186,8 +186,8 @@ def check(ds: xr.Dataset, *, free=None) -> dict:
     Parameters
     ----------
     ds : database (:mod:`vtwin.hydrodb` layout)
-    free : (6,) bool, optional: the DOFs the vessel moves in; the checks of held DOFs are reported but
-        do not make the database unsound
+    free : (6,) bool, optional: the DOFs the vessel moves in (default all); the checks are judged on
+        them (and the damping matrix's definiteness over them); held DOFs are reported, never judged
     """
     free = np.ones(6, bool) if free is None else np.asarray(free, bool)
     om = np.asarray(ds.omega.values, float)
@@ -212,7 +212,7 @@ def check(ds: xr.Dataset, *, free=None) -> dict:
         for k in np.flatnonzero(rel < -NEG_TOL):
             flag(k, "damping_diagonal", DOF_NAMES[i], B[k, i, i])
         j = int(np.argmin(rel))
-        if rel[j] < worst["value"]:
+        if rel[j] < worst["value"] and free[i]:  # judged on the DOFs the vessel moves in
             worst = {"value": float(rel[j]), "dof": DOF_NAMES[i], "at_omega_rad_s": float(om[j]),
                      "B": float(B[j, i, i])}
     checks["damping_diagonal"] = {"ok": worst["value"] >= -NEG_TOL, "threshold": -NEG_TOL,
@@ -221,7 +221,7 @@ def check(ds: xr.Dataset, *, free=None) -> dict:
     # damping positive semi-definite
     d = np.where(pb > 0, pb, 1.0)
     S = 0.5 * (B + np.swapaxes(B, 1, 2)) / np.sqrt(np.outer(d, d))[None]
-    idx = np.flatnonzero(pb > 0)
+    idx = np.flatnonzero((pb > 0) & free)
     ev = np.linalg.eigvalsh(S[:, idx][:, :, idx]) if idx.size else np.zeros((om.size, 1))
     lo = ev.min(axis=1)
     for k in np.flatnonzero(lo < -PSD_TOL):
@@ -249,7 +249,7 @@ def check(ds: xr.Dataset, *, free=None) -> dict:
         est = float(np.median((A[:, i, i] - kramers_kronig_a(om, B[:, i, i]))[half]))
         ainf[DOF_NAMES[i]] = {"a_inf_database": float(A_inf[i, i]), "a_inf_kramers_kronig": est,
                               "relative": (est - float(A_inf[i, i])) / peak}
-    worst_ainf = max((abs(v["relative"]) for v in ainf.values()), default=0.0)
+    worst_ainf = max((abs(v["relative"]) for k, v in ainf.items() if free[DOF_NAMES.index(k)]), default=0.0)
     checks["a_inf"] = {"ok": worst_ainf <= AINF_TOL, "threshold": AINF_TOL, "worst_relative": worst_ainf,
                        "per_dof": ainf}
     # Haskind
@@ -261,7 +261,7 @@ def check(ds: xr.Dataset, *, free=None) -> dict:
         # short and |X(beta)| has lobes narrower than the directions resolve (15 deg: ratios 0.3-1.9
         # at 2 rad/s on the reference vessels, whose medians are 0.96-1.06), so single frequencies
         # are reported, not judged
-        worst_h = max((abs(v["median_ratio"] - 1) for v in hk.values()), default=0.0)
+        worst_h = max((abs(v["median_ratio"] - 1) for k, v in hk.items() if free[DOF_NAMES.index(k)]), default=0.0)
         checks["haskind"] = {"ok": worst_h <= HASKIND_TOL, "threshold": HASKIND_TOL, "worst_deviation": worst_h,
                              "per_dof": hk}
     # spikes, on the grid without near-duplicate frequencies (a refined grid's union can hold two

@@ -1043,8 +1043,12 @@ def fit_radiation(ds, *, free=None, max_order: int = 10, tol: float = 0.02, pair
 
 
 # ----------------------------------------------------------------------------- robust fit for the twin
-REFINED_MAX_ORDER = 14
+REFINED_MAX_ORDER = 12
 """Highest order of the second attempt, on the interpolated refined grid."""
+REFINE_FACTOR = 1.5
+"""The second attempt is made when a diagonal pair misses ``tol`` by this factor or more: a near miss is
+used as it is (with a note), since the refined search costs 5-20 s per fit and the diagnosis fits
+hundreds of twin variants."""
 
 
 def refined_database(ds, factor: int = 3):
@@ -1133,8 +1137,8 @@ def robust_fit(ds, *, free=None, strict: bool = False, **kwargs):
     """The radiation model the twin runs with, and what it took: ``(model or None, notes)``.
 
     1. :func:`fit_radiation` on the database grid;
-    2. where a diagonal pair misses ``tol``: again on the interpolated refined grid
-       (:func:`refined_database`, orders up to :data:`REFINED_MAX_ORDER`), the more accurate of the two kept;
+    2. where a diagonal pair misses ``tol`` by :data:`REFINE_FACTOR` or more: again on the interpolated
+       refined grid (:func:`refined_database`, orders up to :data:`REFINED_MAX_ORDER`), the more accurate kept;
     3. passivity enforced (:func:`enforce_passivity`);
     4. None when no stable, passive fit exists: the caller runs the direct convolution
        (:class:`ConvolutionRadiation`, passive whenever B(w) is positive semi-definite, which
@@ -1156,7 +1160,7 @@ def robust_fit(ds, *, free=None, strict: bool = False, **kwargs):
     def worst(m):
         return max((p["fit_error"] for p in m.pairs if p["dof_i"] == p["dof_j"]), default=0.0)
 
-    if model is None or worst(model) >= tol:
+    if model is None or worst(model) >= REFINE_FACTOR * tol:
         args = dict(kwargs, max_order=max(int(kwargs.get("max_order", 10)), REFINED_MAX_ORDER))
         try:
             fine = fit_radiation(refined_database(ds), free=free, allow_inaccurate=True, **args)
