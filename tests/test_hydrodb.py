@@ -5,7 +5,7 @@ import pytest
 import yaml
 
 from vtwin import bem, hydrodb
-from vtwin.model import bem_arguments, build_model, load_database
+from vtwin.model import bem_arguments, build_model, checked_database, load_database
 
 from conftest import BOX
 
@@ -78,7 +78,9 @@ def test_wamit_files_end_to_end(two_frames, tmp_path, capsys):
     assert main(["import-wamit", str(tmp_path / "office"), "--out", str(nc), "--rho", "1025",
                  "--g", "9.81", "--rotation-center-m", "0", "0", "0"]) == 0
     printed = capsys.readouterr().out
-    assert "checks: passed" in printed and "haskind" in printed  # an import is checked as it is read
+    # an import is checked as it is read: this 4-frequency, 4 m-panel database fails (its A_inf cannot be
+    # judged from 0.3-1.2 rad/s, its damping matrix is indefinite at 0.9 rad/s), and says so
+    assert "checks: FAILED" in printed and "a_inf" in printed and "damping_psd" in printed, printed
     doc = yaml.safe_load(p.read_text())
     doc["hydrodynamics"].update(database=str(nc), database_origin_m=origin_body.tolist())
     q = tmp_path / "office.yaml"
@@ -87,6 +89,6 @@ def test_wamit_files_end_to_end(two_frames, tmp_path, capsys):
     ds = load_database(m, build=False)
     heading = [np.radians(135.0)]
     xi_office = compute_rao(m, ds, headings=heading).xi
-    xi_twin = compute_rao(model, ds_a, headings=heading).xi
+    xi_twin = compute_rao(model, checked_database(model, ds_a, "twin"), headings=heading).xi  # the same repair
     # WAMIT text files carry 10 significant digits
     np.testing.assert_allclose(xi_office, xi_twin, rtol=1e-6, atol=1e-8 * np.max(np.abs(xi_twin)))

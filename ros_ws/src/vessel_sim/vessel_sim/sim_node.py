@@ -80,10 +80,7 @@ class VesselSimNode(Node):
                              nonlinear=True if bool(gp("nonlinear").value) else None, ramp_s=float(gp("ramp_s").value),
                              duration_s=dur if dur > 0 else None)
         self.exit_when_done = bool(gp("exit_when_done").value)
-        from vtwin.hydrocheck import notes_of
-
-        for note in notes_of(self.ds) + self.twin.twin.radiation_notes:  # what the database checks and the
-            self.get_logger().warning(note)  # radiation fit repaired or fell back to: said once, in the node's log
+        self._notes_logged = False
         self.points = list(self.model.vessel.points)
         cls = {k: msg_class(v) for k, v in {"s": "std_msgs/msg/String", "pose": "geometry_msgs/msg/PoseStamped",
                                             "twist": "geometry_msgs/msg/TwistStamped", "imu": "sensor_msgs/msg/Imu",
@@ -191,6 +188,12 @@ class VesselSimNode(Node):
             target = math.inf
             limit = 2000
         s = self.twin.samples_until(target, max_samples=limit)
+        if not self._notes_logged:  # after the first chunk (the radiation fit is made for it): what the
+            from vtwin.hydrocheck import notes_of  # database checks and the fit repaired or fell back to
+
+            for note in notes_of(self.ds) + self.twin.twin.radiation_notes:
+                self.get_logger().warning(note)
+            self._notes_logged = True
         if s is not None:
             self._publish(s)
         if self.twin.finished:
