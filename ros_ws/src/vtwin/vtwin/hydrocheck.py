@@ -21,8 +21,8 @@ Checks (all per frequency; each threshold is stated with the data it was set on 
                        failure, since the radiation model and the RAOs use (A + A^T) / 2
 ``a_inf``              A_inf against the high-frequency A(w) through the Kramers-Kronig relation
                        A(w) = A_inf + (2 / pi) PV int_0^inf B(v) / (v^2 - w^2) dv, with B continued
-                       as in :func:`vtwin.radiation.retardation_kernel` (quadratic to 0, w^-3 above
-                       the grid): the A_inf that makes the upper half of the grid agree, against the
+                       as the retardation kernel continues it (:func:`vtwin.radiation.damping_on_fine_grid`:
+                       quadratic to 0, w^-3 above the grid): the A_inf that makes the upper half of the grid agree, against the
                        database's, relative to max |A_ii|; above AINF_TOL is reported
 ``haskind``            the energy relation B_jj = k / (8 pi rho g C_g) int_0^2pi |X_j(beta)|^2 dbeta
                        (Newman 1976; C_g the group velocity, deep or finite depth), where B_jj is more
@@ -51,6 +51,7 @@ import xarray as xr
 
 from . import DOF_NAMES
 from .hydrodb import wavenumber
+from .radiation import damping_on_fine_grid
 
 SCHEMA = "hydrocheck/1"
 NEG_TOL = 0.01
@@ -77,22 +78,9 @@ def _peaks(M) -> np.ndarray:
     return np.max(np.abs(np.diagonal(M, axis1=1, axis2=2)), axis=0)
 
 
-def _fine_b(omega, b):
-    """B of one entry on a fine grid to 50 w_max: pchip on the grid, B(w0)(w/w0)^2 below, B(w_max)(w_max/w)^3 above."""
-    from scipy.interpolate import PchipInterpolator
-
-    w0, wm = float(omega[0]), float(omega[-1])
-    low = np.linspace(0.0, w0, 60, endpoint=False)
-    mid = np.linspace(w0, wm, 4000)
-    high = wm * np.geomspace(1.0, 50.0, 400)[1:]
-    v = np.concatenate([low, mid, high])
-    f = np.concatenate([b[0] * (low / w0) ** 2, PchipInterpolator(omega, b)(mid), b[-1] * (wm / high) ** 3])
-    return v, f
-
-
 def kramers_kronig_a(omega, b) -> np.ndarray:
     """(2 / pi) PV int_0^inf B(v) / (v^2 - w^2) dv at each grid frequency (so A(w) - A_inf)."""
-    v, f = _fine_b(omega, b)
+    v, f = damping_on_fine_grid(omega, b)  # the B(w) the retardation kernel integrates
     out = np.empty(omega.size)
     vmax = v[-1]
     for k, w in enumerate(omega):

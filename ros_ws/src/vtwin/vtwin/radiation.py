@@ -268,6 +268,15 @@ def _extended_b(omega, B2, w, *, low: str, tail: str) -> np.ndarray:
     return out
 
 
+def damping_on_fine_grid(omega, B, *, low: str = "quadratic", tail: str = "cubic"):
+    """(w, B(w)): damping of one entry (n_omega,) on the fine grid of :func:`retardation_kernel`, with its
+    extensions (``low`` below the grid, ``tail`` above it): the B(w) that the kernel, and the
+    Kramers-Kronig check of :mod:`vtwin.hydrocheck`, integrate."""
+    omega = np.asarray(omega, dtype=float)
+    w = _fine_grid(omega, tail)
+    return w, _extended_b(omega, np.asarray(B, dtype=float).reshape(omega.size, 1), w, low=low, tail=tail)[:, 0]
+
+
 def retardation_kernel(omega, B, t, *, low: str = "quadratic", tail: str = "cubic") -> np.ndarray:
     """Retardation kernel K(t) = (2/pi) int_0^inf B(w) cos(w t) dw from damping on a frequency grid.
 
@@ -865,6 +874,19 @@ class RadiationModel:
         }
 
 
+def _mark_passive_pairs(model: RadiationModel, w) -> list:
+    """Set ``passive`` of each pair of ``model`` (its block of Re Khat_fit, symmetric part, over the pair's
+    DOFs, has no eigenvalue below -PASSIVITY_TOL x its largest on ``w``); returns the pairs."""
+    R = model.frequency_response(w).real
+    R = 0.5 * (R + R.transpose(0, 2, 1))
+    for p in model.pairs:
+        i, j = DOF_NAMES.index(p["dof_i"]), DOF_NAMES.index(p["dof_j"])
+        idx = [i] if i == j else [i, j]
+        ev = np.linalg.eigvalsh(R[:, idx][:, :, idx])
+        p["passive"] = bool(ev.min() >= -PASSIVITY_TOL * max(ev.max(), 1e-300))
+    return model.pairs
+
+
 def _json_float(x):
     x = float(x)
     return x if np.isfinite(x) else None
@@ -1019,13 +1041,7 @@ def fit_radiation(ds, *, free=None, max_order: int = 10, tol: float = 0.02, pair
 
     # passivity, per pair and overall
     if pairs:
-        R = model.frequency_response(w_check).real
-        R = 0.5 * (R + R.transpose(0, 2, 1))
-        for p in pairs:
-            i, j = DOF_NAMES.index(p["dof_i"]), DOF_NAMES.index(p["dof_j"])
-            idx = [i] if i == j else [i, j]
-            ev = np.linalg.eigvalsh(R[:, idx][:, :, idx])
-            p["passive"] = bool(ev.min() >= -PASSIVITY_TOL * max(ev.max(), 1e-300))
+        _mark_passive_pairs(model, w_check)
         ratio, w_min = model.passivity(w_check)
         if ratio < -PASSIVITY_TOL:
             bad = [f"{p['dof_i']}-{p['dof_j']}" for p in pairs if not p["passive"]]
@@ -1119,14 +1135,7 @@ def enforce_passivity(model: RadiationModel) -> tuple[RadiationModel, list[str]]
     if ratio < -PASSIVITY_TOL:
         return model, notes + [f"radiation fit: still not passive after scaling the coupling (eigenvalue {ratio:.3g} "
                                f"x its maximum at {w_min:.3g} rad/s)"]
-    pairs = out.pairs
-    R = out.frequency_response(w).real
-    R = 0.5 * (R + R.transpose(0, 2, 1))
-    for p in pairs:
-        i, j = DOF_NAMES.index(p["dof_i"]), DOF_NAMES.index(p["dof_j"])
-        idx = [i] if i == j else [i, j]
-        ev = np.linalg.eigvalsh(R[:, idx][:, :, idx])
-        p["passive"] = bool(ev.min() >= -PASSIVITY_TOL * max(ev.max(), 1e-300))
+    pairs = _mark_passive_pairs(out, w)
     warnings = [x for x in out.warnings if "not passive" not in x] + notes
     return RadiationModel(Ar=out.Ar, Br=out.Br, Cr=out.Cr, block_sizes=out.block_sizes, pairs=pairs,
                           a_inf=out.a_inf, omega=out.omega, free=out.free, tol=out.tol, max_order=out.max_order,
