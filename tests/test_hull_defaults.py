@@ -8,7 +8,6 @@ import json
 import math
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +17,7 @@ from vtwin import bem_settings as bs
 from vtwin import hydrocheck, hydrodb
 from vtwin.errors import VesselFileError
 from vtwin.model import SHIPPED_DIR, build_model, hydro_command, load_database
-from vtwin.vessel import load_vessel, parse_vessel
+from vtwin.vessel import parse_vessel
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -90,15 +89,20 @@ def test_explicit_settings_are_kept():
     ({"omega_rad_s": list(np.linspace(0.1, 2.0, 5000))}, "omega_rad_s"),
     ({"omega_rad_s": {"min": 0.1, "max": 2.0, "n": 20, "refine": [0.3, 0.5, 1e6]}}, "refine"),
 ])
-def test_impossible_settings_are_refused_before_memory_is_spent(hydro, what):
-    """Refused at parse, in well under a second (the 1e-6 m panel used to grow to 11.8 GB in 33 s)."""
+def test_impossible_settings_are_refused_before_memory_is_spent(hydro, what, monkeypatch):
+    """Refused while the file is read, before any mesh exists (the 1e-6 m panel used to grow to 11.8 GB)."""
+    import vtwin.hull
+
+    def no_mesh(*args, **kwargs):
+        raise AssertionError("a mesh was built for settings that should have been refused")
+
+    monkeypatch.setattr(vtwin.hull, "offsets_mesh", no_mesh)
+    monkeypatch.setattr(vtwin.hull, "box_mesh", no_mesh)
     doc = copy.deepcopy(BARGE)
     doc["hydrodynamics"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in hydro.items()}
-    t0 = time.perf_counter()
     with pytest.raises(VesselFileError) as e:
-        parse_vessel(doc)
+        build_model(parse_vessel(doc))
     assert what in str(e.value)
-    assert time.perf_counter() - t0 < 5.0  # generous: it is arithmetic; a mesh at 1e-6 m would never finish
 
 
 def test_impossible_panel_size_on_the_command_line(write_vessel):
