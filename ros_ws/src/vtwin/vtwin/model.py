@@ -138,11 +138,10 @@ def build_model(vessel: Vessel | str, *, check: bool = True) -> VesselModel:
     hs = hm.at_rest()
     if "omega" in vessel.hydro.auto:
         widened = _cover_natural_frequencies(vessel, hs)
-        if widened is not vessel:
-            vessel = widened
-            if "panel_size" in vessel.hydro.auto:
-                hm = HydrostaticModel(vessel)
-                hs = hm.at_rest()
+        if widened.hydro.panel_size != vessel.hydro.panel_size:  # the hydrostatic mesh follows the panel size
+            hm = HydrostaticModel(widened)
+            hs = hm.at_rest()
+        vessel = widened
     if check:
         check_displacement(vessel, hs)
     R, t = vessel.equilibrium_transform()
