@@ -54,7 +54,6 @@ import json
 import math
 import os
 import resource
-import subprocess
 import sys
 import tempfile
 import time
@@ -69,6 +68,7 @@ sys.path.insert(0, str(REPO / "ros_ws" / "src" / "vtwin"))
 sys.path.insert(0, str(HERE))
 
 from _machine import machine  # noqa: E402 -- benchmarks/ is the script's directory
+from _worker import launch_worker  # noqa: E402
 
 OUT = HERE / "results"
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
@@ -201,22 +201,10 @@ def launch(vessel_file: Path, tag: str, tmp: Path, *, checked: bool = False):
     for stale in (Path(result + ".json"), Path(result + ".npz")):
         stale.unlink(missing_ok=True)
     spec.write_text(text)
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO / "ros_ws" / "src" / "vtwin"), env.get("PYTHONPATH", "")])
-    t0 = time.perf_counter()
-    try:
-        proc = subprocess.run([sys.executable, __file__, "--worker", str(spec)], env=env,
-                              capture_output=True, text=True, timeout=WORKER_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        return None, dict(error=f"timed out after {WORKER_TIMEOUT_S} s")
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0 or not Path(result + ".json").exists():
-        tail = (proc.stderr or proc.stdout or "").strip().splitlines()[-6:]
-        return None, dict(error=f"exit code {proc.returncode}: " + " | ".join(tail), wall_s=wall)
-    info = json.loads(Path(result + ".json").read_text())
-    info["wall_s"] = wall
-    Path(result + ".json").write_text(json.dumps(info))
-    return dict(np.load(result + ".npz")), info
+    arrays, info = launch_worker(__file__, spec, result, WORKER_TIMEOUT_S)
+    if arrays is not None:
+        Path(result + ".json").write_text(json.dumps(info))  # with wall_s, for a --keep rerun
+    return arrays, info
 
 
 # ---------------------------------------------------------------------------------------------

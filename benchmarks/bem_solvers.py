@@ -42,7 +42,6 @@ import json
 import os
 import platform
 import resource
-import subprocess
 import sys
 import tempfile
 import time
@@ -53,6 +52,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(REPO / "ros_ws" / "src" / "vtwin"))
+sys.path.insert(0, str(HERE))
+from _worker import launch_worker  # noqa: E402 -- benchmarks/ is the script's directory
 
 RHO = 1025.0
 G_HAMS = 9.80665   # HAMS hard-codes g = 9.80665 m/s^2 and rho = 1025 kg/m^3 (WavDynMods.f90)
@@ -333,22 +334,7 @@ def launch(case, cfg, tmp):
     result = str(Path(tmp) / f"{case['name']}_{cfg['name']}")
     spec = Path(result + ".spec.json")
     spec.write_text(json.dumps({"case": case, "cfg": cfg, "result": result}))
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO / "ros_ws" / "src" / "vtwin"), env.get("PYTHONPATH", "")])
-    t0 = time.perf_counter()
-    try:
-        proc = subprocess.run([sys.executable, __file__, "--worker", str(spec)], env=env,
-                              capture_output=True, text=True, timeout=WORKER_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        return None, dict(error=f"timed out after {WORKER_TIMEOUT_S} s")
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0 or not Path(result + ".json").exists():
-        tail = (proc.stderr or proc.stdout or "").strip().splitlines()[-6:]
-        return None, dict(error=f"exit code {proc.returncode}: " + " | ".join(tail), wall_s=wall)
-    info = json.loads(Path(result + ".json").read_text())
-    info["wall_s"] = wall
-    arrays = dict(np.load(result + ".npz")) if Path(result + ".npz").exists() else {}
-    return arrays, info
+    return launch_worker(__file__, spec, result, WORKER_TIMEOUT_S)
 
 
 def rel_matrix(m, m0):
