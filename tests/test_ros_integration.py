@@ -208,6 +208,40 @@ def test_recorder_survives_sigkill(env, tmp_path):
     assert r.vessel_yaml and "wtiv" in r.vessel_yaml
 
 
+def test_monitor_holds_samples_that_arrive_before_the_description(env):
+    """A replay publishes /vessel/description together with the first samples, and the executor may run a
+    data callback first: those samples are held and fed once the vessel is known, not dropped (a dropped
+    first sample made the replayed 1 s window differ from the live one)."""
+    import rclpy
+    from motion_monitor.monitor_node import MotionMonitorNode
+    from std_msgs.msg import String
+    from vessel_sim.recording import encode_samples
+    from vtwin.vessel import load_vessel
+
+    v = load_vessel("wtiv")
+    point = next(iter(v.points))
+    n = 3
+    stamps = np.arange(n, dtype=np.int64) * 50_000_000
+    f = np.tile([0.0, 0.0, 9.81], (n, 1))
+    streams = {t: (buf, size) for t, buf, size in
+               encode_samples(stamps, pose6=np.zeros((n, 6)), imu={point: (f, np.zeros((n, 3)))}, with_clock=False)}
+    buf, size = streams[f"/vessel/points/{point}/imu"]
+    rclpy.init()
+    try:
+        node = MotionMonitorNode()
+        try:
+            for i in range(n):
+                node._on_imu(point, bytes(buf[i * size:(i + 1) * size]))
+            assert node.monitor is None and f"imu/{point}" not in node.latest
+            node._on_description(String(data=v.text))
+            assert node.latest[f"imu/{point}"][0] == pytest.approx(stamps[-1] * 1e-9)
+            assert not node.rejected, node.rejected
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.shutdown()
+
+
 def test_replay_equals_live(env, tmp_path):
     """The monitor computes the same window statistics from a replay as it did live."""
     from rosbags.rosbag2 import Reader
@@ -267,7 +301,8 @@ def test_replay_equals_live(env, tmp_path):
                 continue
             # the evaluations wait for every stream (data clock), so both see the same samples: equal to the
             # 6 significant digits of the message
-            assert v2 == pytest.approx(v1, rel=2e-6, abs=1e-12), (t, name, v1, v2)
+            assert v2 == pytest.approx(v1, rel=2e-6, abs=1e-12), (t, name, v1, v2, live[t].get("motion_monitor/input"),
+                                                                   replayed[t].get("motion_monitor/input"))
             # levels too, unless one run was late (a busy node publishes its statuses STALE: "late: ...")
             if lvl != 3 and lvl2 != 3:
                 assert lvl2 == lvl, (t, name)

@@ -42,6 +42,7 @@ from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, run, steady
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR,
           "STALE": DiagnosticStatus.STALE, "NO_DATA": DiagnosticStatus.STALE}
 MAX_CATCH_UP = 20  # evaluation instants caught up at once after the node was busy
+MAX_PENDING = 20000  # samples held before the vessel description (20 s of 50 streams at 20 Hz)
 _RANK = {"OK": 0, "WARN": 1, "ERROR": 2, "STALE": 3, "NO_DATA": 3}
 _UNITS = {"rad": "rad", "m": "m", "m/s": "m/s", "m/s2": "m/s^2", "percent": "percent", "per_min": "per_min"}
 
@@ -92,6 +93,9 @@ class MotionMonitorNode(Node):
         self.latest: dict = {}  # stream key -> (newest accepted stamp s, wall time of its arrival)
         self.first_rx = None  # wall time of the first data message
         self.rejected: dict = {}  # messages refused before they reach the core (no vessel yet, bad trial JSON)
+        # samples that arrive before /vessel/description (a replay publishes it together with the first samples,
+        # and the executor may take a data callback first): held, then fed in order once the vessel is known
+        self.pending: deque = deque()
         self.last_rx = None  # steady time of the last data message
         self.last_eval_t = -math.inf
         self.last_eval_wall = time.monotonic()
@@ -135,6 +139,9 @@ class MotionMonitorNode(Node):
         self.latest.clear()
         self.model = self.ds = None
         self.prediction = self.prediction_key = None
+        held, self.pending = list(self.pending), deque()
+        for handler, args in held:
+            handler(*args)
         for n in v.points:
             topic = T.point_imu(n)
             if topic not in self.subs:
@@ -194,10 +201,15 @@ class MotionMonitorNode(Node):
                 self.subs[name] = self.create_subscription(PointStamped, name,
                                                            lambda m, n=point: self._on_relative(n, m), DATA, raw=True)
 
-    def _ready(self, key) -> bool:
+    def _ready(self, key, handler, *args) -> bool:
+        """True when the sample can go to the core now; before the vessel description it is held (at most
+        MAX_PENDING samples, the rest counted as rejected) and fed by :meth:`_set_vessel`."""
         self.last_rx = time.monotonic()
         if self.monitor is None:
-            self._count(key, "before_vessel_description")
+            if len(self.pending) < MAX_PENDING:
+                self.pending.append((handler, args))
+            else:
+                self._count(key, "before_vessel_description")
             return False
         return True
 
@@ -246,7 +258,7 @@ class MotionMonitorNode(Node):
             return None
 
     def _on_pose(self, data):
-        if not self._ready("pose") or (d := self._decode("pose", data, 7)) is None:
+        if not self._ready("pose", self._on_pose, data) or (d := self._decode("pose", data, 7)) is None:
             return
         ns, frame, v = d
         rpy = rpy_from_quaternion(np.array(v[3:7]))
@@ -254,14 +266,14 @@ class MotionMonitorNode(Node):
                                                      frame=frame))
 
     def _on_twist(self, data):
-        if not self._ready("twist") or (d := self._decode("twist", data, 6)) is None:
+        if not self._ready("twist", self._on_twist, data) or (d := self._decode("twist", data, 6)) is None:
             return
         ns, frame, v = d
         self._seen("twist", ns, self.monitor.add_twist(ns * 1e-9, v, frame=frame))
 
     def _on_imu(self, point, data):
         key = f"imu/{point}"
-        if not self._ready(key) or (d := self._decode(key, data, 37)) is None:
+        if not self._ready(key, self._on_imu, point, data) or (d := self._decode(key, data, 37)) is None:
             return
         ns, frame, v = d  # orientation 0:4, its covariance 4:13, rates 13:16, cov 16:25, specific force 25:28, cov 28:37
         f = v[25:28] if v[28] != -1 else (math.nan,) * 3
@@ -270,14 +282,14 @@ class MotionMonitorNode(Node):
 
     def _on_probe(self, probe, data):
         key = f"probe/{probe}"
-        if not self._ready(key) or (d := self._decode(key, data, 3)) is None:
+        if not self._ready(key, self._on_probe, probe, data) or (d := self._decode(key, data, 3)) is None:
             return
         ns, frame, v = d
         self._seen(key, ns, self.monitor.add_probe(probe, ns * 1e-9, (v[0], v[1]), v[2], frame=frame))
 
     def _on_relative(self, point, data):
         key = f"relative/{point}"
-        if not self._ready(key) or (d := self._decode(key, data, 3)) is None:
+        if not self._ready(key, self._on_relative, point, data) or (d := self._decode(key, data, 3)) is None:
             return
         ns, frame, v = d  # point.x, point.y = rest position (world, m), point.z = relative elevation (m)
         self._seen(key, ns, self.monitor.add_relative(point, ns * 1e-9, v[2], frame=frame))
