@@ -26,7 +26,7 @@ from .errors import VtwinError
 from .diagnose import _jsonable
 from .locate import TrialData
 
-__all__ = ["prepare_trials", "froude_to_full_scale", "sindy_comparison", "write_outputs", "MIN_DECAY_CYCLES", "MIN_WAVE_RECORD_S"]
+__all__ = ["prepare_trials", "trim_at_release", "froude_to_full_scale", "sindy_comparison", "write_outputs", "MIN_DECAY_CYCLES", "MIN_WAVE_RECORD_S"]
 
 ROLL = DOF_NAMES.index("roll")
 MIN_DECAY_CYCLES = 3  # extremes needed for a period and a decrement
@@ -114,6 +114,40 @@ def froude_to_full_scale(tr: TrialData, lam: float) -> TrialData:
     return replace(tr, t_s=np.asarray(tr.t_s, float) * ts, pose6=pose, imu=imu, probes=probes, meta=meta)
 
 
+def _decay_dof(tr) -> int:
+    """The DOF a decay trial excites: ``/trial dof`` when it names one, else roll."""
+    name = str(tr.meta.get("dof", "roll")).lower()
+    return DOF_NAMES.index(name) if name in DOF_NAMES else ROLL
+
+
+def trim_at_release(tr: TrialData, notes: list) -> TrialData:
+    """A decay trial cut at its release (:func:`vtwin.release.find_release` on its decaying DOF), with a note.
+
+    Every channel is cut at the same instant, :attr:`vtwin.release.Release.start_s`; the release found is
+    kept in ``meta["release"]`` (JSON).  A record that begins in free motion is returned unchanged (its
+    ``meta["release"]`` says so); one where no free motion is found is returned unchanged with a note."""
+    from .release import ReleaseError, find_release
+
+    dof = _decay_dof(tr)
+    try:
+        rel = find_release(tr.t_s, tr.pose6[:, dof])
+    except ReleaseError as exc:
+        notes.append(f"{tr.name}: release not found in its {DOF_NAMES[dof]} ({exc}); compared from its first sample")
+        return tr
+    meta = {**tr.meta, "release": {**rel.to_json(), "dof": DOF_NAMES[dof]}}
+    if rel.in_motion:
+        return replace(tr, meta=meta)
+    t0 = rel.start_s
+    keep = tr.t_s >= t0
+    imu = {p: (ti[ti >= t0], f[ti >= t0], w[ti >= t0]) for p, (ti, f, w) in tr.imu.items()}
+    probes = {p: (ti[ti >= t0], xy, e[ti >= t0]) for p, (ti, xy, e) in tr.probes.items()}
+    unit, k = ("deg", 180.0 / math.pi) if dof >= 3 else ("m", 1.0)
+    notes.append(f"{tr.name}: held {rel.held_s:.2f} s at {rel.value * k:.3g} {unit} {DOF_NAMES[dof]}, released at "
+                 f"t = {rel.t_s:.2f} +- {rel.sd_s:.2f} s (rate {rel.rate * k:.3g} {unit}/s); compared from "
+                 f"t = {t0:.2f} s, the twin released there from the measured state")
+    return replace(tr, t_s=tr.t_s[keep], pose6=tr.pose6[keep], imu=imu, probes=probes, meta=meta)
+
+
 def prepare_trials(trials: list) -> tuple[list, list, list]:
     """Check and tidy the trials; returns (usable trials, notes, weak-conclusion lines).
 
@@ -130,6 +164,7 @@ def prepare_trials(trials: list) -> tuple[list, list, list]:
             tr = froude_to_full_scale(tr, lam)
             notes.append(f"{tr.name}: model scale 1:{lam:g}, Froude-scaled to full scale (the twin's)")
         n0 = len(notes)
+        release_notes: list = []  # a release is not a defect: noted after the defect count
         t, pose = tr.t_s, tr.pose6
         if pose is not None:
             t, (pose,) = _clean_series(tr.t_s, [np.asarray(pose, float)], f"{tr.name} pose", notes)
@@ -156,6 +191,8 @@ def prepare_trials(trials: list) -> tuple[list, list, list]:
                 notes.append(f"{tr.name}: a decay without pose and without initial_roll_deg in /trial: the twin's "
                              "release state is unknown; left out (record /vessel/pose or state the initial heel)")
                 continue
+            if pose is not None:
+                tr2 = trim_at_release(tr2, release_notes)
         else:
             if not probes or tr.heading_rad is None:
                 what = "no wave probe" if not probes else "no wave heading in /trial"
@@ -168,6 +205,7 @@ def prepare_trials(trials: list) -> tuple[list, list, list]:
                             "rest on few spectral averages")
         if len(notes) > n0:
             weak.append(f"{tr.name}: defects repaired or cut (see notes)")
+        notes.extend(release_notes)
         out.append(tr2)
     return out, notes, weak
 

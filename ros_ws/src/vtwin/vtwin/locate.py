@@ -261,7 +261,7 @@ def _wave_probe(trial: TrialData):
 
 
 def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = None, dt_max_s: float = 0.1,
-                warmup_s: float = 300.0, ramp_s: float = 30.0, fit_s: float = 1.0,
+                warmup_s: float = 300.0, ramp_s: float = 30.0, fit_s: float | None = None,
                 options: dict | None = None, wave_band_fraction: float = 1e-3, pose_point_m=None) -> TwinRun:
     """Drive the twin with the trial's own waves, or release it from the trial's initial state.
 
@@ -282,9 +282,10 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         starts, s, so that its start-up transient has died out.
     ramp_s : float
         Cosine ramp of the wave forcing at the start of the warm-up, s.
-    fit_s : float
+    fit_s : float, optional
         Decays: the initial value and rate of each DOF come from a quadratic fit over this
-        many seconds of the pose, s.
+        many seconds of the pose, s; default min(1 s, T/16), ``T`` the record's period found by the release
+        detection (``meta["release"]``, :func:`vtwin.diagnose_report.trim_at_release`), else 1 s.
     options : dict, optional
         Further :class:`vtwin.timedomain.SimulationOptions` fields (``nonlinear``, ``wells``, ...);
         the vessel file's ``simulation:`` block gives the defaults.
@@ -322,6 +323,9 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
             lever = off
     info = {"dt_s": dt, "options": dict(extra)}
     if trial.kind == "decay":
+        if fit_s is None:
+            period = (trial.meta.get("release") or {}).get("period_s")
+            fit_s = min(1.0, float(period) / 16.0) if period else 1.0
         x0, v0 = np.zeros(6), np.zeros(6)
         if trial.pose6 is not None:
             for i in range(6):
