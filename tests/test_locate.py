@@ -78,3 +78,23 @@ def test_time_offset_shows_as_lag_on_helideck_channels_only(twin, tmp_path_facto
     per_sensor = {g: float(np.median(v)) for g, v in groups.items()}
     assert len(per_sensor) >= 3 and all(abs(v) < 0.05 for v in per_sensor.values()), per_sensor  # none is late
     assert math.isfinite(r.select(metric="period_ratio")[0].value)
+
+
+def test_probe_positions_come_from_trial_when_the_message_has_none_and_the_upwave_probe_drives():
+    from vtwin.locate import choose_probe, probes_with_positions
+
+    t = np.arange(10.0)
+    msg = {"wp_down": (t, (0.0, 0.0), t), "wp_up": (t, (0.0, 0.0), t), "wp_fixed": (t, (5.0, 1.0), t)}
+    trial = {"probe_positions_m": {"wp_down": [0.0, 40.0], "wp_up": [0.0, -40.0], "wp_fixed": [9.0, 9.0]}}
+    pr = probes_with_positions(msg, trial)
+    assert tuple(pr["wp_down"][1]) == (0.0, 40.0) and tuple(pr["wp_up"][1]) == (0.0, -40.0)
+    assert tuple(pr["wp_fixed"][1]) == (5.0, 1.0)  # the message's own position wins
+    del pr["wp_fixed"]
+    # waves travelling towards port (+y, from starboard): the starboard probe is upwave
+    assert choose_probe(pr, math.pi / 2) == "wp_up"
+    assert choose_probe(pr, 3 * math.pi / 2) == "wp_down"
+    # a probe abeam (along the hull, at the side of the wave direction) counts as undisturbed
+    pr["wp_abeam"] = (t, np.array([30.0, 0.0]), t)
+    assert choose_probe(pr, math.pi / 2) == "wp_abeam"
+    # every probe downwave: the nearest, as before
+    assert choose_probe({"a": (t, np.array([0.0, 50.0]), t), "b": (t, np.array([0.0, 20.0]), t)}, math.pi / 2) == "b"

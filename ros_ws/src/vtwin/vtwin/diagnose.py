@@ -1192,7 +1192,9 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
                                      "score": c.score} for c in selected}}
     runs_after = {n: ws.run(current, n) for n in names}
     runs_before = {n: ws.run(base, n) for n in names}
-    expl = _explanation(selected, ties, candidates, weak)
+    residual = residual_misfit(ea, opts)
+    detail["residual"] = residual
+    expl = _explanation(selected, ties, candidates, weak, residual)
     timings = {"locate": t_locate, "total": time.perf_counter() - t0, "replays": ws.replays}
     notes += ws.notes
     return Diagnosis(lr.mismatches, candidates, selected, expl, fit_before, fit_after, detail, current.doc, lr,
@@ -1230,13 +1232,68 @@ def _fmt_params(c: Candidate) -> str:
     return "; ".join(out)
 
 
-def _explanation(selected, ties, candidates, weak) -> str:
+EXPLAINED_SLACK = 0.02  # nrmse allowed above (1 + min_excess) x the noise floor: 2 % of the channel's std
+
+
+def residual_misfit(errs: dict, opts) -> dict:
+    """Whether the twin's remaining misfit is at the recordings' noise floor, by a stated test.
+
+    A (trial, channel) is *explained* when its nrmse is at most ``(1 + opts.min_excess) * floor +``
+    :data:`EXPLAINED_SLACK` (the 10 % of the selection rule, plus 2 % of the channel's standard deviation
+    for the noise floor's own estimation error); the twin explains the recordings only when every
+    informative (trial, channel) is.  Returns ``explained``, the counts, and the unexplained entries worst
+    first (``trial``, ``channel``, ``nrmse``, ``noise_floor``, ``ratio``)."""
+    bad = []
+    for (trial, ch), (e, fl) in errs.items():
+        if e > (1.0 + opts.min_excess) * fl + EXPLAINED_SLACK:
+            bad.append({"trial": trial, "channel": ch, "nrmse": float(e), "noise_floor": float(fl),
+                        "ratio": float(e / fl) if fl > 0 else math.inf})
+    bad.sort(key=lambda b: -b["nrmse"])
+    nr = [e for e, _ in errs.values()]
+    fl = [f for _, f in errs.values()]
+    return {"explained": not bad and bool(errs), "test": f"nrmse <= {1 + opts.min_excess:g} x noise floor + "
+            f"{EXPLAINED_SLACK:g} on every informative trial and channel", "entries": len(errs),
+            "unexplained_entries": len(bad), "mean_nrmse": float(np.mean(nr)) if nr else None,
+            "mean_noise_floor": float(np.mean(fl)) if fl else None, "unexplained": bad}
+
+
+_NEEDS = (  # a reason a candidate was not kept -> what data would have helped
+    ("standard deviations from no change", "longer trials or a decay at another heel would tighten its parameter"),
+    ("of the held-out misfit of its channels", "it explains too little of what remains: the cause is likely outside "
+                                               "the library"),
+    ("held-out misfit over all channels grows", "it improves its own channels at the expense of others: a "
+                                                 "different cause"),
+    ("not specific to one sensor", "the cause is common to the sensors"),
+)
+
+
+def _unexplained_text(residual: dict, limit: int = 4) -> str:
+    bad = residual["unexplained"]
+    worst = ", ".join(f"{b['channel']} in {b['trial']} (nrmse {b['nrmse']:.3g} against a noise floor of "
+                      f"{b['noise_floor']:.2g})" for b in bad[:limit])
+    chans = sorted({b["channel"].split("@")[0] for b in bad})
+    trials = sorted({b["trial"] for b in bad})
+    return (f"{residual['unexplained_entries']} of {residual['entries']} trial channels remain above their noise "
+            f"floor ({residual['test']}), on {len(chans)} channel(s) of {len(trials)} trial(s): worst {worst}; "
+            f"mean nrmse {residual['mean_nrmse']:.3g} against a mean noise floor of {residual['mean_noise_floor']:.2g}")
+
+
+def _explanation(selected, ties, candidates, weak, residual=None) -> str:
     if not selected:
         best = next((c for c in candidates if c.round == 1 and c.parameters), None)
-        s = ("Nothing is missing: the twin explains the recordings within their noise. No effect of the library "
-             "removed enough of the held-out misfit to earn its keep")
+        if residual is None or residual["explained"]:
+            s = ("Nothing is missing: the twin explains the recordings within their noise"
+                 + (f" ({residual['test']})" if residual else "") + ". No effect of the library "
+                 "removed enough of the held-out misfit to earn its keep")
+        else:
+            s = ("Not explained: no effect of the library removed enough of the held-out misfit to be kept, and the "
+                 "twin does not explain the recordings: " + _unexplained_text(residual))
         if best is not None:
-            s += f" (best: {best.label}, {100 * best.score:.1f} %: {'; '.join(best.reasons)})"
+            s += f" (best: {best.label}, {100 * best.score:.1f} %: {'; '.join(best.reasons)}"
+            needs = [n for key, n in _NEEDS if any(key in r for r in best.reasons)]
+            if needs and residual is not None and not residual["explained"]:
+                s += "; " + "; ".join(needs)
+            s += ")"
         s += "."
     else:
         parts = []
@@ -1250,6 +1307,8 @@ def _explanation(selected, ties, candidates, weak) -> str:
             s += (f" {t.label} explains the held-out data nearly as well ({100 * t.score:.0f} % against "
                   f"{100 * selected[0].score:.0f} %): the data do not separate it from {selected[0].label}; "
                   f"{_separating_test(selected[0].effect, t.effect)}.")
+    if selected and residual is not None and not residual["explained"]:
+        s += " Still unexplained after the correction: " + _unexplained_text(residual) + "."
     if weak:
         s += " Weak for lack of data: " + "; ".join(weak) + "."
     return s

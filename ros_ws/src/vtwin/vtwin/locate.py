@@ -54,7 +54,7 @@ from .timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, rot
 from .waves import trial_heading_deg, WaveField
 
 __all__ = ["METRICS", "LocateError", "TrialData", "TwinRun", "Mismatch", "LocateResult", "trial_from_recording",
-           "replay_twin", "locate", "recorded_channels"]
+           "probes_with_positions", "choose_probe", "replay_twin", "locate", "recorded_channels"]
 
 METRICS = ("nrmse", "gain_ratio", "phase_diff_rad", "period_ratio", "damping_diff", "lag_s", "tail",
            "amplitude_trend")
@@ -125,8 +125,38 @@ def trial_from_recording(rec, *, name: str | None = None) -> TrialData:
     hdg = trial_heading_deg({**trial, "heading_convention": getattr(rec, "heading_convention", "going_towards")})
     heading = None if hdg is None else math.radians(hdg)
     roll0 = math.radians(float(trial["initial_roll_deg"])) if trial.get("initial_roll_deg") is not None else None
-    return TrialData(kind=kind, t_s=t, pose6=pose6, imu=dict(rec.imu), probes=dict(rec.probes), heading_rad=heading,
-                     initial_roll_rad=roll0, meta=trial, name=name or str(trial.get("trial", kind)))
+    return TrialData(kind=kind, t_s=t, pose6=pose6, imu=dict(rec.imu), probes=probes_with_positions(rec.probes, trial),
+                     heading_rad=heading, initial_roll_rad=roll0, meta=trial, name=name or str(trial.get("trial", kind)))
+
+
+def _trial_probe_positions(trial: dict) -> dict:
+    """name -> (x, y) m from ``/trial``: ``probe_positions_m: {name: [x, y]}`` (docs/ros.md), or
+    ``probes: {name: {x_m, y_m}}``."""
+    out = {}
+    pos = trial.get("probe_positions_m")
+    if isinstance(pos, dict):
+        for k, v in pos.items():
+            if isinstance(v, (list, tuple)) and len(v) >= 2:
+                out[str(k)] = (float(v[0]), float(v[1]))
+    alt = trial.get("probes")
+    if isinstance(alt, dict):
+        for k, v in alt.items():
+            if isinstance(v, dict) and "x_m" in v and "y_m" in v and str(k) not in out:
+                out[str(k)] = (float(v["x_m"]), float(v["y_m"]))
+    return out
+
+
+def probes_with_positions(probes: dict, trial: dict) -> dict:
+    """The recording's probes with their positions: the message's (x, y) where it gives one, else the
+    position ``/trial`` states (a basin's probe list); a probe at (0, 0) in both is taken at the CoG."""
+    stated = _trial_probe_positions(trial)
+    out = {}
+    for name, (t, xy, eta) in probes.items():
+        xy = np.asarray(xy, float)
+        if not np.any(xy) and name in stated:
+            xy = np.asarray(stated[name], float)
+        out[name] = (t, xy, eta)
+    return out
 
 
 def recorded_channels(trial: TrialData) -> dict:
@@ -256,8 +286,23 @@ def _wave_probe(trial: TrialData):
                           "waves (record a probe, or compare statistics only)")
     name = trial.meta.get("wave_probe")
     if name not in trial.probes:
-        name = min(trial.probes, key=lambda p: float(np.hypot(*trial.probes[p][1])))  # nearest the CoG
+        name = choose_probe(trial.probes, trial.heading_rad)
     return name, trial.probes[name]
+
+
+def choose_probe(probes: dict, heading_rad: float | None) -> str:
+    """The probe to drive the twin with: among those upwave or abeam of the CoG (position along the wave
+    direction <= a tenth of the distance: not in the hull's shadow or its reflection), the nearest;
+    without a heading, or with every probe downwave, the nearest."""
+    def dist(p):
+        return float(np.hypot(*probes[p][1]))
+
+    if heading_rad is not None:
+        d = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+        up = [p for p in probes if float(np.asarray(probes[p][1], float) @ d) <= 0.1 * dist(p)]
+        if up:
+            return min(up, key=dist)
+    return min(probes, key=dist)
 
 
 def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = None, dt_max_s: float = 0.1,
