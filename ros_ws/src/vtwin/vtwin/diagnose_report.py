@@ -23,6 +23,7 @@ import yaml
 
 from . import DOF_NAMES
 from .errors import VtwinError
+from .clocks import correct_clock_slips
 from .diagnose import _jsonable
 from .locate import TrialData
 
@@ -151,7 +152,9 @@ def trim_at_release(tr: TrialData, notes: list) -> TrialData:
 def prepare_trials(trials: list) -> tuple[list, list, list]:
     """Check and tidy the trials; returns (usable trials, notes, weak-conclusion lines).
 
-    Model-scale trials (``/trial scale``) are Froude-scaled to full scale first.
+    Model-scale trials (``/trial scale``) are Froude-scaled to full scale first.  A stream whose clock
+    slipped in one trial is shifted back (:func:`vtwin.clocks.correct_clock_slips`); decays are cut at
+    their release (:func:`trim_at_release`).
 
     A trial is dropped (with a note saying what it lacks and what it could still serve for) when it
     has no motion channel, or a decay shorter than three extremes would need.  Wave trials without a
@@ -164,7 +167,6 @@ def prepare_trials(trials: list) -> tuple[list, list, list]:
             tr = froude_to_full_scale(tr, lam)
             notes.append(f"{tr.name}: model scale 1:{lam:g}, Froude-scaled to full scale (the twin's)")
         n0 = len(notes)
-        release_notes: list = []  # a release is not a defect: noted after the defect count
         t, pose = tr.t_s, tr.pose6
         if pose is not None:
             t, (pose,) = _clean_series(tr.t_s, [np.asarray(pose, float)], f"{tr.name} pose", notes)
@@ -191,8 +193,6 @@ def prepare_trials(trials: list) -> tuple[list, list, list]:
                 notes.append(f"{tr.name}: a decay without pose and without initial_roll_deg in /trial: the twin's "
                              "release state is unknown; left out (record /vessel/pose or state the initial heel)")
                 continue
-            if pose is not None:
-                tr2 = trim_at_release(tr2, release_notes)
         else:
             if not probes or tr.heading_rad is None:
                 what = "no wave probe" if not probes else "no wave heading in /trial"
@@ -205,8 +205,11 @@ def prepare_trials(trials: list) -> tuple[list, list, list]:
                             "rest on few spectral averages")
         if len(notes) > n0:
             weak.append(f"{tr.name}: defects repaired or cut (see notes)")
-        notes.extend(release_notes)
         out.append(tr2)
+    # a clock that slipped in one run (data alone: the streams' lags against each other), then decays cut at
+    # their release (a release is not a defect: no weak-conclusion line)
+    out = correct_clock_slips(out, notes)
+    out = [trim_at_release(tr, notes) if tr.kind == "decay" and tr.pose6 is not None else tr for tr in out]
     return out, notes, weak
 
 

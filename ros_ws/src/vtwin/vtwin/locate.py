@@ -385,10 +385,12 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
             x0[:3] -= R0 @ lever - lever
         x0 = np.where(model.free, x0, 0.0)
         v0 = np.where(model.free, v0, 0.0)
-        opts = SimulationOptions(duration_s=float(t[-1] - t[0]) + dt, dt_s=dt, initial_displacement=tuple(x0),
-                                 initial_velocity=tuple(v0), **extra)
+        pose_off = abs(model.vessel.sensor_time_offsets.get("pose", 0.0))  # the other streams run this much longer
+        opts = SimulationOptions(duration_s=float(t[-1] - t[0]) + dt + pose_off, dt_s=dt,
+                                 initial_displacement=tuple(x0), initial_velocity=tuple(v0), **extra)
         res = td.simulate(None, opts)
-        st = res.t - res.t[0] + t[0]
+        # the pose sample stamped t[0] shows the state at t[0] - the pose's clock offset
+        st = res.t - res.t[0] + t[0] - model.vessel.sensor_time_offsets.get("pose", 0.0)
         waves, eta = None, None
         info.update(initial_displacement=x0.tolist(), initial_velocity=v0.tolist())
     else:
