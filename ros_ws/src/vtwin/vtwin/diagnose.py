@@ -642,6 +642,62 @@ class _Nonlinear(_Hypothesis):
         return _Fit(params, unc, self._doc({}), math.nan, notes)
 
 
+class _Knuckle(_Hypothesis):
+    """A GZ change above a heel that the hull mesh does not hold (deck cargo, bulwarks, a knuckle): the roll
+    restoring grows (or falls) by ``roll_stiffening_above_knuckle`` x C44 per radian of heel beyond
+    ``roll_knuckle_deg``.  Separate from the mesh's own nonlinearity (:class:`_Nonlinear`).
+
+    Fit: the knuckle on a grid inside the heels the decays reach (the data cannot place it outside), the
+    stiffening by a bounded scalar search at each, the best pair refined; Gauss-Newton uncertainties of
+    both.  Fitted on the roll decays (their period against amplitude is the signature), else all trials."""
+
+    effect = "nonlinear_restoring"
+    KNUCKLE_FRACTIONS = (0.2, 0.35, 0.5, 0.65, 0.8)  # of the largest decay heel
+
+    def applicable(self):
+        if not _roll_decays(self.ws, list(self.ws.trials)):
+            return "no roll decay with a pose: a GZ change above a heel shows in the period against amplitude"
+        return None
+
+    def fit(self, names):
+        ws = self.ws
+        fit_names = _roll_decays(ws, names) or names
+        amp = max((abs(float(ws.trials[n].pose6[0, ROLL] - np.median(ws.trials[n].pose6[:, ROLL])))
+                   for n in fit_names if ws.trials[n].kind == "decay"), default=0.0)
+        if amp <= math.radians(0.5):
+            return None
+        amp_deg = math.degrees(amp)
+
+        def make(x):
+            x = np.atleast_1d(x)
+            return self._doc({"roll_knuckle_deg": float(np.clip(x[0], 0.0, 60.0)),
+                              "roll_stiffening_above_knuckle": float(np.clip(x[1], -0.9, 10.0))})
+
+        def E(k, g):
+            return _excess(ws.errors(ws.variant(make([k, g])), fit_names, bands=True), self.channels)[0]
+        best = None
+        for f in self.KNUCKLE_FRACTIONS:
+            k = f * amp_deg
+            g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, xatol=0.01, maxiter=12)
+            e = E(k, g)
+            if best is None or e < best[0]:
+                best = (e, k, g)
+        _, k, g = best
+        step = self.KNUCKLE_FRACTIONS[1] - self.KNUCKLE_FRACTIONS[0]
+        k = _minimise_scalar(lambda k_: E(k_, g), max(0.0, k - step * amp_deg), min(amp_deg, k + step * amp_deg),
+                             xatol=0.02 * amp_deg, maxiter=8)
+        g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, x0=g, xatol=0.005, maxiter=10)
+        sd = _gn_std(ws, make, [k, g], [0.02 * amp_deg, 0.02], fit_names, self.channels)
+        return _Fit({"roll_knuckle_deg": k, "roll_stiffening_above_knuckle": g},
+                    {"roll_knuckle_deg": float(sd[0]), "roll_stiffening_above_knuckle": float(sd[1])}, make([k, g]),
+                    abs(g) / float(sd[1]) if sd[1] > 0 else math.nan,
+                    [f"the largest decay heel is {amp_deg:.2f} deg: a knuckle above it cannot be seen"])
+
+    @property
+    def label(self):
+        return f"{self.effect}:gz_knuckle"
+
+
 class _Mooring(_Hypothesis):
     effect = "mooring_stiffness"
 
@@ -807,8 +863,10 @@ def _hypotheses(ws: Workspace, base: _Variant, effects) -> list:
               "trapped_fluid": _Wells, "nonlinear_restoring": _Nonlinear, "mooring_stiffness": _Mooring}
     for e in effects:
         if e in simple:
-            if e == "nonlinear_restoring" and base.model.vessel.simulation.get("nonlinear"):
-                continue
+            if e == "nonlinear_restoring":
+                out.append(_Knuckle(ws, base))
+                if base.model.vessel.simulation.get("nonlinear"):
+                    continue
             out.append(simple[e](ws, base))
         elif e == "sensor_lever_arm":
             pts = {c.rpartition("/")[0] for ch in ws.chan.values() for c in ch if "/acc_" in c}

@@ -14,7 +14,8 @@ Vessel-file keys touched (``docs/vessel_file.md``):
 effect                 parameters                                          vessel-file change
 =====================  ==================================================  ============================
 viscous_roll_damping   ``roll_quadratic_N_m_s2_rad2`` (added)              ``damping.roll_quadratic_...``
-nonlinear_restoring    none                                                ``simulation.nonlinear: true``
+nonlinear_restoring    none (the mesh's own), or ``roll_knuckle_deg``,    ``simulation.nonlinear: true``,
+                       ``roll_stiffening_above_knuckle`` (fitted GZ)       or ``restoring:``
 trapped_fluid          ``opening_fraction_of_well_area``                   ``wells[i].opening_area_m2`` of
                        [, ``discharge_coefficient``]                       every open-bottom well,
                                                                            ``simulation.wells: dynamic``
@@ -104,6 +105,16 @@ def _scale_mooring(doc, p):
 
 
 def _nonlinear(doc, p):
+    """Without parameters: the mesh's own nonlinear hydrostatics (``simulation.nonlinear``).  With
+    ``roll_knuckle_deg`` and ``roll_stiffening_above_knuckle``: a fitted GZ change above a heel that the
+    hull geometry does not hold (``restoring:``; added to any the file has: a later knuckle replaces it)."""
+    if "roll_knuckle_deg" in p or "roll_stiffening_above_knuckle" in p:
+        k, g = float(p["roll_knuckle_deg"]), float(p["roll_stiffening_above_knuckle"])
+        if not (0.0 <= k <= 60.0 and -0.9 <= g <= 10.0):
+            raise EffectError(f"nonlinear_restoring: knuckle {k} deg must be in [0, 60] and stiffening {g} in "
+                              "[-0.9, 10]")
+        doc["restoring"] = {"roll_knuckle_deg": round(k, 6), "roll_stiffening_above_knuckle": round(g, 6)}
+        return doc
     doc.setdefault("simulation", {})["nonlinear"] = True
     return doc
 

@@ -69,6 +69,7 @@ except ImportError:  # pragma: no cover
 
 
 MAX_SUBSTEPS = 2000  # per step, for the stiff orifice flow of nearly closed wells
+ROLL = DOF_NAMES.index("roll")
 
 def wave_ramp(t_since_start, ramp_s: float):
     """Cosine ramp-in factor of the wave forcing, 0 at the start, 1 after ``ramp_s`` seconds
@@ -166,15 +167,24 @@ def _viscous(model: VesselModel, ds: xr.Dataset, opts: SimulationOptions, waves:
     from .response import linear_viscous_damping
 
     v = model.vessel
-    B2 = np.zeros(6)
+    # row 0: quadratic damping B2 v |v|; rows 1, 2: the restoring change above a knuckle heel (vessel file
+    # ``restoring:``), the extra moment -s sign(x) (|x| - x_k) for |x| > x_k (knuckle x_k, stiffness s)
+    B2 = np.zeros((3, 6))
+    B2[1] = np.inf
     notes = []
+    rc = v.restoring
+    if rc and model.free[ROLL]:
+        B2[1, ROLL] = rc["roll_knuckle_rad"]
+        B2[2, ROLL] = rc["roll_stiffening"] * float(model.stiffness[ROLL, ROLL])
+        notes.append(f"roll restoring {100 * rc['roll_stiffening']:+.0f} % of C44 above "
+                     f"{math.degrees(rc['roll_knuckle_rad']):.2f} deg heel (vessel file restoring:)")
     if not opts.viscous:
         return np.zeros(6), B2, notes
     Bl = linear_viscous_damping(model, ds)
     for name, b2 in v.damping.quadratic.items():
         i = DOF_NAMES.index(name)
         if model.free[i]:
-            B2[i] = b2
+            B2[0, i] = b2
     if opts.viscous_model == "eq7" and waves is not None and waves.n > 0:
         Bl, note = equivalent_eq7_damping(model, ds, waves, Bl)
         notes.append(note)
@@ -304,7 +314,10 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
     v = y[6:12]
     force = np.empty(6)
     for i in range(6):
-        force[i] = f[i] + Rnl[i] + Rs[i] * (0.5 * frac * dt) - Bl[i] * v[i] - B2[i] * v[i] * abs(v[i])
+        force[i] = f[i] + Rnl[i] + Rs[i] * (0.5 * frac * dt) - Bl[i] * v[i] - B2[0, i] * v[i] * abs(v[i])
+        ex = abs(x[i]) - B2[1, i]
+        if ex > 0.0:
+            force[i] -= B2[2, i] * ex if x[i] > 0.0 else -B2[2, i] * ex
         s = 0.0
         for j in range(6):
             s += K[i, j] * x[j]
@@ -1066,7 +1079,7 @@ class TimeDomainTwin:
                 "real_time_factor": (n_steps * dt / wall) if wall > 0 else float("inf"),
                 "radiation": mode, "radiation_states": int(nr), "nonlinear": opts.nonlinear,
                 "wells": opts.wells, "dynamic_wells": wl.info, "wave_components": waves.n if waves else 0,
-                "viscous_linear_N_s_m": Bl.tolist(), "viscous_quadratic": B2.tolist(), "notes": notes,
+                "viscous_linear_N_s_m": Bl.tolist(), "viscous_quadratic": B2[0].tolist(), "notes": notes,
                 "outputs": n_done_out, "well_substeps_max": int(max_sub_used)}
         if max_sub_used >= MAX_SUBSTEPS:
             notes.append(f"the well orifice flow hit the sub-step cap ({MAX_SUBSTEPS}): the opening is nearly "

@@ -179,6 +179,10 @@ class Vessel:
     # points whose clearance above the water is watched (``clearance_points:``): deck edges, sponson
     # edges; name -> (3,) body frame, m.  Each leg adds ``leg_<name>`` at its centre on the deck.
     clearance_points: dict = field(default_factory=dict)
+    # a change of the roll restoring above a heel that the hull geometry does not hold (``restoring:``
+    # block: deck cargo, bulwarks, a knuckle): {"roll_knuckle_rad": phi_k, "roll_stiffening": s}, the
+    # moment -s C44 sign(phi) (|phi| - phi_k) added above phi_k (C44 the linear roll restoring)
+    restoring: dict = field(default_factory=dict)
 
     @property
     def watch_points(self) -> dict:
@@ -535,6 +539,19 @@ def _simulation(r, d):
     return out
 
 
+def _restoring(r, d):
+    s = r.mapping(d.get("restoring"), "restoring", required=False)
+    _unknown_keys(r, s, {"roll_knuckle_deg", "roll_stiffening_above_knuckle"}, "restoring")
+    if not s:
+        return {}
+    if ("roll_knuckle_deg" in s) != ("roll_stiffening_above_knuckle" in s):
+        r.fail("restoring", "give both roll_knuckle_deg and roll_stiffening_above_knuckle (or neither)")
+    return {"roll_knuckle_rad": math.radians(r.number(s["roll_knuckle_deg"], "restoring.roll_knuckle_deg", unit="deg",
+                                                      lo=0.0, hi=60.0)),
+            "roll_stiffening": r.number(s["roll_stiffening_above_knuckle"], "restoring.roll_stiffening_above_knuckle",
+                                        unit="fraction of the linear roll restoring", lo=-0.9, hi=10.0)}
+
+
 def _sensors(r, d):
     s = r.mapping(d.get("sensors"), "sensors", required=False)
     _unknown_keys(r, s, {"time_offsets_s"}, "sensors")
@@ -660,7 +677,7 @@ def parse_vessel(data: Any, *, source="vessel file", base: Path | None = None, t
         r.fail("schema", f"must be {SCHEMA!r}, got {d.get('schema')!r}")
     _unknown_keys(r, d, {"schema", "name", "description", "source", "environment", "hull", "loading",
                          "damping", "mooring", "wells", "points", "hydrodynamics", "simulation", "sensors",
-                         "legs", "clearance_points"}, "")
+                         "legs", "clearance_points", "restoring"}, "")
     strings = {}
     for k in ("name", "description", "source"):
         v = r.key(d, k, "")
@@ -681,7 +698,8 @@ def parse_vessel(data: Any, *, source="vessel file", base: Path | None = None, t
         wells=_wells(r, d), points=_points(r, d),
         hydro=_hydro(r, d, base, hull, lpp, 0.5 * (loading.draft_aft + loading.draft_fwd), env), lpp=lpp,
         depth=depth, path=None, text=text, simulation=_simulation(r, d),
-        sensor_time_offsets=_sensors(r, d), legs=legs, clearance_points=_clearance_points(r, d, legs))
+        sensor_time_offsets=_sensors(r, d), legs=legs, clearance_points=_clearance_points(r, d, legs),
+        restoring=_restoring(r, d))
 
 
 def builtin_vessels() -> list[str]:
