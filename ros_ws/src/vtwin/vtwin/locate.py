@@ -305,8 +305,22 @@ def choose_probe(probes: dict, heading_rad: float | None) -> str:
     return min(probes, key=dist)
 
 
+def longest_natural_period(model, ds) -> float:
+    """Longest undamped uncoupled natural period of the free DOFs that have restoring (hydrostatic or
+    mooring), s; 0 when none has."""
+    from .response import natural_frequency
+
+    out = 0.0
+    for i in range(6):
+        if model.free[i] and model.stiffness[i, i] + model.mooring[i, i] > 0:
+            w = natural_frequency(model, ds, i)
+            if np.isfinite(w) and w > 0:
+                out = max(out, 2 * math.pi / w)
+    return out
+
+
 def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = None, dt_max_s: float = 0.1,
-                warmup_s: float = 300.0, ramp_s: float = 30.0, fit_s: float | None = None,
+                warmup_s: float | None = None, ramp_s: float | None = None, fit_s: float | None = None,
                 options: dict | None = None, wave_band_fraction: float = 1e-3, pose_point_m=None) -> TwinRun:
     """Drive the twin with the trial's own waves, or release it from the trial's initial state.
 
@@ -322,11 +336,14 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         A prepared twin of ``model``/``ds`` (reuses its radiation fit).
     dt_max_s : float
         Largest time step, s; the step is the recording's interval divided into equal parts.
-    warmup_s : float
+    warmup_s : float, optional
         Wave trials: the twin runs this long on the (periodic) reconstruction before the record
-        starts, s, so that its start-up transient has died out.
-    ramp_s : float
-        Cosine ramp of the wave forcing at the start of the warm-up, s.
+        starts, s, so that its start-up transient has died out; default max(300 s, 4 T_max), ``T_max`` the
+        longest natural period of the free DOFs (a soft mooring's, :func:`longest_natural_period`).
+    ramp_s : float, optional
+        Cosine ramp of the wave forcing at the start of the warm-up, s; default max(30 s, 2 T_max), at most
+        half the warm-up: a ramp much shorter than a lightly damped mode's period leaves that mode swinging
+        through the record (a 120 s sway mooring after a 30 s ramp: the recorded sway's nrmse was 2.3).
     fit_s : float, optional
         Decays: the initial value and rate of each DOF come from a quadratic fit over this
         many seconds of the pose, s; default min(1 s, T/16), ``T`` the record's period found by the release
@@ -403,6 +420,9 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
         wf = WaveField.from_record(tp, eta_p, heading=trial.heading_rad, probe_xy=tuple(np.asarray(xy, float)),
                                    omega_min=lo, omega_max=hi, g=env.gravity, water_depth=env.water_depth)
         # sim time s <-> record time tp[0] - warmup + s: the periodic reconstruction run earlier
+        t_max = longest_natural_period(model, ds)
+        warmup_s = max(300.0, 4.0 * t_max) if warmup_s is None else float(warmup_s)
+        ramp_s = max(30.0, 2.0 * t_max) if ramp_s is None else float(ramp_s)
         sim_waves = replace(wf, amplitude=wf.amplitude * np.exp(1j * wf.omega * warmup_s), t0=0.0)
         dur = warmup_s + float(t[-1] - tp[0]) + dt
         opts = SimulationOptions(duration_s=dur, dt_s=dt, ramp_s=min(ramp_s, 0.5 * warmup_s), **extra)

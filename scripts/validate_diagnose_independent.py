@@ -1,0 +1,188 @@
+#!/usr/bin/env python3
+"""Diagnose campaigns of the independent truth generator (truthgen) and write docs/validation_diagnose_independent.md.
+
+    python scripts/validate_diagnose_independent.py                     # the default matrix
+    python scripts/validate_diagnose_independent.py --hulls box100 --effects none gm_error --seeds 1
+    python scripts/validate_diagnose_independent.py --reuse             # rewrite the page from existing reports
+
+Campaigns go to ``bags/independent/<hull>_<effect>_s<seed>_<rate>hz`` (made if missing), reports to
+``bags/independent_diagnosed/``.  The diagnosis gets the recording directory only (the vessel file the
+recordings carry is the twin); this script, the examiner, then reads ``truth.json`` beside each campaign
+to score the answer.  Every figure on the page comes from the reports.
+
+Scoring: the concealed effect must be the first selected (``none`` and ``trial_time_offset``: nothing
+selected, and for the latter the clock-slip note on the right trial and stream); its main parameter
+within 10 % of the concealed value (lever arm: of its 3 m; time offset: of its 0.8 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+EXPECTED = {  # truthgen effect -> (label selected first, parameter, how to read it from the candidate)
+    "none": (None, None),
+    "trial_time_offset": (None, None),
+    "gm_error": ("gm_error", "kg_offset_m"),
+    "viscous_roll_damping": ("viscous_roll_damping", "roll_quadratic_N_m_s2_rad2"),
+    "roll_inertia_error": ("roll_inertia_error", "kxx_factor"),
+    "sensor_lever_arm": ("sensor_lever_arm:imu_port", "offset_m"),
+    "sensor_time_offset": ("sensor_time_offset:pose", "offset_s"),
+    "nonlinear_restoring": ("nonlinear_restoring:gz_knuckle", "roll_stiffening_above_knuckle"),
+}
+
+
+def _concealed(truth):
+    p = truth["parameters"]
+    e = truth["effect"]
+    return {"gm_error": p.get("kg_offset_m"), "viscous_roll_damping": p.get("roll_quadratic_N_m_s2_rad2"),
+            "roll_inertia_error": p.get("kxx_factor"), "sensor_lever_arm": p.get("offset_m"),
+            "sensor_time_offset": p.get("offset_s"), "nonlinear_restoring": p.get("gain")}.get(e)
+
+
+def _score(truth, report):
+    e = truth["effect"]
+    label, key = EXPECTED[e]
+    sel = [c for c in report["candidates"] if c.get("kept") and c["round"] == 1]
+    first = report["selected_effects"][0] if report["selected_effects"] else None
+    first_label = next((c["label"] for c in report["candidates"] if c.get("kept")), None) if first else None
+    out = {"first": first_label or "nothing", "right": False, "param": None, "concealed": _concealed(truth),
+           "param_ok": None}
+    if label is None:
+        out["right"] = first is None
+        if e == "trial_time_offset":
+            lagged = [n for n, tr in truth["trials"].items() if tr.get("pose_lag_s")]
+            out["right"] = out["right"] and any(lagged[0] in n and "pose stream" in n and "slipped" in n
+                                                for n in report.get("notes", []))
+        return out
+    cand = next((c for c in report["candidates"] if c["label"] == label), None)
+    out["right"] = first_label == label
+    if cand is not None and key in cand["parameters"]:
+        got, sd = cand["parameters"][key], cand["uncertainty"].get(key)
+        conc = out["concealed"]
+        if isinstance(got, list):
+            err = math.dist(got, conc)
+            scale = math.hypot(*conc)
+            sd = math.hypot(*sd) if isinstance(sd, list) else sd
+        else:
+            err, scale = abs(got - conc), abs(conc)
+        out.update(param=got, sd=sd, param_ok=err <= 0.1 * scale, within_1sd=(sd is not None and err <= sd))
+    del sel
+    return out
+
+
+def _case_dir(root, hull, effect, seed, rate):
+    return root / f"{hull}_{effect}_s{seed}_{rate:g}hz"
+
+
+def main(argv=None) -> int:
+    from truthgen.campaign import EFFECTS, HULLS, CampaignSpec, make_campaign
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--hulls", nargs="+", default=sorted(HULLS))
+    ap.add_argument("--effects", nargs="+", default=list(EFFECTS))
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--rates-hz", type=float, nargs="+", default=[10.0, 20.0, 50.0],
+                    help="one rate per seed, cycled")
+    ap.add_argument("--wave-duration-s", type=float, default=1200.0)
+    ap.add_argument("--bags", type=Path, default=ROOT / "bags" / "independent")
+    ap.add_argument("--out", type=Path, default=ROOT / "bags" / "independent_diagnosed")
+    ap.add_argument("--page", type=Path, default=ROOT / "docs" / "validation_diagnose_independent.md")
+    ap.add_argument("--reuse", action="store_true")
+    a = ap.parse_args(argv)
+    rows = []
+    for hull in a.hulls:
+        for effect in a.effects:
+            for seed in range(1, a.seeds + 1):
+                rate = a.rates_hz[(seed - 1) % len(a.rates_hz)]
+                case = _case_dir(a.bags, hull, effect, seed, rate)
+                out = _case_dir(a.out, hull, effect, seed, rate)
+                if not (case / "truth.json").exists():
+                    if a.reuse:
+                        continue
+                    make_campaign(CampaignSpec(hull=hull, effect=effect, rate_hz=rate, seed=seed,
+                                               wave_duration_s=a.wave_duration_s, white_noise=(seed % 2 == 0)), case)
+                if not (out / "report.json").exists() and not a.reuse:
+                    t0 = time.perf_counter()
+                    subprocess.run([str(ROOT / "vtwin"), "diagnose", "--recorded", str(case), "--out", str(out),
+                                    "--no-plots", "--no-rrd", "--no-baseline"], check=False,
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                    (out / "elapsed_s.txt").write_text(f"{time.perf_counter() - t0:.1f}\n") if out.exists() else None
+                if not (out / "report.json").exists():
+                    rows.append({"case": case.name, "hull": hull, "effect": effect, "error": "no report"})
+                    continue
+                truth = json.loads((case / "truth.json").read_text())
+                rep = json.loads((out / "report.json").read_text())
+                el = (out / "elapsed_s.txt").read_text().strip() if (out / "elapsed_s.txt").exists() else "?"
+                rows.append({"case": case.name, "hull": hull, "effect": effect, "seed": seed, "rate_hz": rate,
+                             "white_noise": truth.get("white_noise"), "elapsed_s": el,
+                             "residual": (rep.get("fit", {}).get("residual") or {}), **_score(truth, rep)})
+                print(json.dumps(rows[-1], default=str), flush=True)
+    write_page(a.page, rows)
+    return 0
+
+
+def write_page(path: Path, rows: list) -> None:
+    lines = ["# Diagnosis on recordings of an independent simulator (truthgen)", "",
+             "Generated by `scripts/validate_diagnose_independent.py`; do not edit by hand.  The recordings are",
+             "made by `truthgen` (its own mesh and BEM settings, Cummins by direct convolution and Newmark, its own",
+             "sensor model; decays held 5-20 s before release, some pushed; beam seas stated `coming_from`; probes",
+             "25 m off each side, positions in `/trial`).  `tests/test_truthgen.py` checks that it shares no code",
+             "with the twin.", ""]
+    ok = [r for r in rows if "error" not in r]
+    eff = sorted({r["effect"] for r in ok})
+    firsts = sorted({r["first"] for r in ok})
+    lines += ["## Confusion matrix (first selected effect, all hulls, seeds and rates)", "",
+              "| concealed \\ first selected | " + " | ".join(firsts) + " | right |",
+              "|---|" + "---|" * (len(firsts) + 1)]
+    for e in eff:
+        rs = [r for r in ok if r["effect"] == e]
+        lines.append(f"| {e} | " + " | ".join(str(sum(r['first'] == f for r in rs)) for f in firsts)
+                     + f" | {sum(r['right'] for r in rs)}/{len(rs)} |")
+    ctrl = [r for r in ok if r["effect"] == "none"]
+    if ctrl:
+        fd = sum(r["first"] != "nothing" for r in ctrl)
+        lines += ["", f"Controls: {fd} of {len(ctrl)} selected an effect (false-discovery rate "
+                      f"{100 * fd / len(ctrl):.0f} %)."]
+    tot = [r for r in ok if r["effect"] not in ("none",)]
+    if tot:
+        lines.append(f"Concealed effect first selected (or, for `trial_time_offset`, found and moved back): "
+                     f"{sum(r['right'] for r in tot)} of {len(tot)}.")
+    lines += ["", "## Every case", "",
+              "| case | rate Hz | white noise | first selected | right | concealed | recovered +- sd | within 10 % "
+              "| within 1 sd | explained (residual test) | s |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+
+    def f(v):
+        if v is None:
+            return "-"
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        if isinstance(v, list):
+            return "[" + ", ".join(f"{x:.3g}" for x in v) + "]"
+        return str(v)
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['case']} | | | {r['error']} | | | | | | | |")
+            continue
+        res = r.get("residual") or {}
+        expl = "-" if not res else ("yes" if res.get("explained") else
+                                    f"no ({res.get('unexplained_entries')}/{res.get('entries')})")
+        rec = "-" if r.get("param") is None else f"{f(r['param'])} +- {f(r.get('sd'))}"
+        lines.append(f"| {r['case']} | {r['rate_hz']:g} | {r['white_noise']} | {r['first']} | {r['right']} | "
+                     f"{f(r['concealed'])} | {rec} | {f(r['param_ok'])} | {f(r.get('within_1sd'))} | {expl} | "
+                     f"{r['elapsed_s']} |")
+    path.write_text("\n".join(lines) + "\n")
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
