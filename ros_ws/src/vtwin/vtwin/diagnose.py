@@ -92,6 +92,11 @@ class DiagnoseOptions:
     min_round1_score: float = 0.02  # later rounds retry only hypotheses that explained this much in round 1
     min_band_share: float = 0.02  # a wave-trial band counts when it holds this share of the channel's power
     search_max_s: float = 1200.0  # wave trials longer than this (after skip_s) are searched on their start only
+    # the twin's own roll added-mass uncertainty (BEM discretisation, code to code), a fraction of A44: a
+    # KG, radius-of-gyration or restoring change smaller than what it moves is not told from it.  Measured:
+    # the twin against truthgen's capytaine-direct solve of box100 at 0.55 rad/s, 3.2 %; truthgen's own
+    # panel convergence 2.5 -> 1.25 m, 5 %.
+    added_mass_uncertainty: float = 0.03
 
 
 def channel_group(channel: str) -> str:
@@ -420,6 +425,18 @@ def _minimise_scalar(fun, lo, hi, *, x0=None, xatol, maxiter=16):
     return float(r.x)
 
 
+def _model_period_fraction(model, ds, opts) -> float:
+    """dT/T of the roll natural period that the twin's added-mass uncertainty allows (0.5 sigma_A A44 /
+    (I44 + A44) at the roll natural frequency)."""
+    from .response import natural_frequency
+
+    wn = natural_frequency(model, ds, ROLL)
+    if not np.isfinite(wn):
+        return 0.0
+    a44 = float(np.interp(wn, ds.omega.values, ds.added_mass.values[:, ROLL, ROLL]))
+    return 0.5 * opts.added_mass_uncertainty * a44 / (model.mass_matrix[ROLL, ROLL] + a44)
+
+
 def _roll_decays(ws: Workspace, names) -> list:
     return [n for n in names if ws.trials[n].kind == "decay" and str(ws.trials[n].meta.get("dof", "roll")) == "roll"
             and ws.trials[n].pose6 is not None]
@@ -556,6 +573,11 @@ class _GM(_Hypothesis):
         else:
             d = self._minimise_E(make, names, -0.3 * gm0, 0.3 * gm0, None, xatol=0.005 * gm0)
             sd = float(_gn_std(ws, make, [d], [0.01 * gm0], names, self.channels)[0])
+        # the twin's own added-mass uncertainty moves the period by dT/T: GM by 2 dT/T (T ~ GM^-1/2)
+        sd_model = 2.0 * gm0 * _model_period_fraction(self.base.model, self.base.ds, ws.opts)
+        sd = math.hypot(sd, sd_model)
+        notes.append(f"includes the twin's added-mass uncertainty ({100 * ws.opts.added_mass_uncertainty:.0f} % of "
+                     f"A44): {sd_model:.3g} m of KG")
         return _Fit({"kg_offset_m": d, "gm_m": gm0 - d}, {"kg_offset_m": sd, "gm_m": sd}, make(d),
                     abs(d) / sd if sd > 0 else math.nan, notes)
 
@@ -589,9 +611,13 @@ class _Inertia(_Hypothesis):
         else:
             f = self._minimise_E(make, names, 0.5, 2.0, None, xatol=1e-4)
             sd = float(_gn_std(ws, make, [f], [0.005], names, self.channels)[0])
+        sd_model = 0.5 * ws.opts.added_mass_uncertainty * a44 / i44  # the A44 uncertainty as a kxx factor
+        sd = math.hypot(sd, sd_model)
         return _Fit({"kxx_factor": f, "kxx_m": f * float(m.vessel.loading.radii_of_gyration[0])},
                     {"kxx_factor": sd, "kxx_m": sd * float(m.vessel.loading.radii_of_gyration[0])}, make(f),
-                    abs(f - 1.0) / sd if sd > 0 else math.nan)
+                    abs(f - 1.0) / sd if sd > 0 else math.nan,
+                    [f"includes the twin's added-mass uncertainty ({100 * ws.opts.added_mass_uncertainty:.0f} % of "
+                     f"A44): {sd_model:.3g} of the factor"])
 
 
 class _Wells(_Hypothesis):
@@ -652,7 +678,8 @@ class _Knuckle(_Hypothesis):
     both.  Fitted on the roll decays (their period against amplitude is the signature), else all trials."""
 
     effect = "nonlinear_restoring"
-    KNUCKLE_FRACTIONS = (0.2, 0.35, 0.5, 0.65, 0.8)  # of the largest decay heel
+    # of the largest decay heel: a knuckle lower than a quarter of it is a change of GM (gm_error's)
+    KNUCKLE_FRACTIONS = (0.3, 0.45, 0.6, 0.75, 0.9)
 
     def applicable(self):
         if not _roll_decays(self.ws, list(self.ws.trials)):
@@ -684,10 +711,12 @@ class _Knuckle(_Hypothesis):
                 best = (e, k, g)
         _, k, g = best
         step = self.KNUCKLE_FRACTIONS[1] - self.KNUCKLE_FRACTIONS[0]
-        k = _minimise_scalar(lambda k_: E(k_, g), max(0.0, k - step * amp_deg), min(amp_deg, k + step * amp_deg),
-                             xatol=0.02 * amp_deg, maxiter=8)
+        k = _minimise_scalar(lambda k_: E(k_, g), max(0.25 * amp_deg, k - step * amp_deg),
+                             min(amp_deg, k + step * amp_deg), xatol=0.02 * amp_deg, maxiter=8)
         g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, x0=g, xatol=0.005, maxiter=10)
         sd = _gn_std(ws, make, [k, g], [0.02 * amp_deg, 0.02], fit_names, self.channels)
+        # a stiffening is a C44 change above the knuckle: the twin's added-mass uncertainty allows 2 dT/T of it
+        sd[1] = math.hypot(sd[1], 2.0 * _model_period_fraction(self.base.model, self.base.ds, ws.opts))
         return _Fit({"roll_knuckle_deg": k, "roll_stiffening_above_knuckle": g},
                     {"roll_knuckle_deg": float(sd[0]), "roll_stiffening_above_knuckle": float(sd[1])}, make([k, g]),
                     abs(g) / float(sd[1]) if sd[1] > 0 else math.nan,
