@@ -225,7 +225,7 @@ def make_campaign(spec: CampaignSpec, out: Path) -> dict:
         raise SystemExit(f"error: {out} exists and is not empty; choose a new --out (nothing was written)")
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(spec.seed)
-    k = max(1, math.ceil(spec.rate_hz * 0.05 - 1e-9))
+    k = max(1, math.ceil(1.0 / (spec.rate_hz * 0.05) - 1e-9))
     dt = 1.0 / (spec.rate_hz * k)  # internal step: the sample interval split in parts of at most 0.05 s
     tr, nom, true, extras = build_truth(spec, dt)
     vy = vessel_yaml(nom, extras["moor_k"])

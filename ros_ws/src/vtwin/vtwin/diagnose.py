@@ -668,18 +668,25 @@ class _Nonlinear(_Hypothesis):
         return _Fit(params, unc, self._doc({}), math.nan, notes)
 
 
+# the accuracy of a twin's restoring above a heel from approximate hull lines (the reference hulls are fitted,
+# not drawn), a fraction of C44; set on truthgen's box100 campaigns without a knuckle, whose fitted
+# stiffening was -0.024 to -0.032 (three seeds), against 0.6 concealed
+KNUCKLE_STIFFENING_SD = 0.05
+
+
 class _Knuckle(_Hypothesis):
     """A GZ change above a heel that the hull mesh does not hold (deck cargo, bulwarks, a knuckle): the roll
     restoring grows (or falls) by ``roll_stiffening_above_knuckle`` x C44 per radian of heel beyond
     ``roll_knuckle_deg``.  Separate from the mesh's own nonlinearity (:class:`_Nonlinear`).
 
-    Fit: the knuckle on a grid inside the heels the decays reach (the data cannot place it outside), the
+    Fit: the knuckle on a grid inside the heels the trials reach (the data cannot place it outside), the
     stiffening by a bounded scalar search at each, the best pair refined; Gauss-Newton uncertainties of
-    both.  Fitted on the roll decays (their period against amplitude is the signature), else all trials."""
+    both.  Fitted on every trial with a roll: the decays' period against amplitude and the wave trials'
+    largest rolls."""
 
     effect = "nonlinear_restoring"
-    # of the largest decay heel: a knuckle lower than a quarter of it is a change of GM (gm_error's)
-    KNUCKLE_FRACTIONS = (0.3, 0.45, 0.6, 0.75, 0.9)
+    # of the largest heel: a knuckle lower than a quarter of it is a change of GM (gm_error's)
+    KNUCKLE_FRACTIONS = (0.3, 0.5, 0.7, 0.9)
 
     def applicable(self):
         if not _roll_decays(self.ws, list(self.ws.trials)):
@@ -688,9 +695,11 @@ class _Knuckle(_Hypothesis):
 
     def fit(self, names):
         ws = self.ws
-        fit_names = _roll_decays(ws, names) or names
-        amp = max((abs(float(ws.trials[n].pose6[0, ROLL] - np.median(ws.trials[n].pose6[:, ROLL])))
-                   for n in fit_names if ws.trials[n].kind == "decay"), default=0.0)
+        # every trial with a roll: a fold may hold only the smaller decay, and a wave trial's largest rolls
+        # reach above a knuckle that decay does not
+        fit_names = [n for n in names if ws.trials[n].pose6 is not None] or names
+        amp = max((float(np.max(np.abs(ws.trials[n].pose6[:, ROLL] - np.median(ws.trials[n].pose6[:, ROLL]))))
+                   for n in fit_names if ws.trials[n].pose6 is not None), default=0.0)
         if amp <= math.radians(0.5):
             return None
         amp_deg = math.degrees(amp)
@@ -705,7 +714,7 @@ class _Knuckle(_Hypothesis):
         best = None
         for f in self.KNUCKLE_FRACTIONS:
             k = f * amp_deg
-            g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, xatol=0.01, maxiter=12)
+            g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, xatol=0.01, maxiter=10)
             e = E(k, g)
             if best is None or e < best[0]:
                 best = (e, k, g)
@@ -716,11 +725,12 @@ class _Knuckle(_Hypothesis):
         g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, x0=g, xatol=0.005, maxiter=10)
         sd = _gn_std(ws, make, [k, g], [0.02 * amp_deg, 0.02], fit_names, self.channels)
         # a stiffening is a C44 change above the knuckle: the twin's added-mass uncertainty allows 2 dT/T of it
-        sd[1] = math.hypot(sd[1], 2.0 * _model_period_fraction(self.base.model, self.base.ds, ws.opts))
+        sd[1] = math.hypot(sd[1], 2.0 * _model_period_fraction(self.base.model, self.base.ds, ws.opts),
+                           KNUCKLE_STIFFENING_SD)
         return _Fit({"roll_knuckle_deg": k, "roll_stiffening_above_knuckle": g},
                     {"roll_knuckle_deg": float(sd[0]), "roll_stiffening_above_knuckle": float(sd[1])}, make([k, g]),
                     abs(g) / float(sd[1]) if sd[1] > 0 else math.nan,
-                    [f"the largest decay heel is {amp_deg:.2f} deg: a knuckle above it cannot be seen"])
+                    [f"the largest heel in these trials is {amp_deg:.2f} deg: a knuckle above it cannot be seen"])
 
     @property
     def label(self):
@@ -810,13 +820,18 @@ class _LeverArm(_Hypothesis):
             cov[np.ix_(cols, cols)] = s2 * np.linalg.inv(Ak.T @ Ak) * (1 + r1) / (1 - r1)
             return dr, cov, r1
         try:
-            cols = [0, 1, 2]
+            # an axis the motions do not excite (moving the point along it changes no reading: x in a
+            # beam sea of a sway-heave-roll twin) is not resolved at all: left out before the inversion
+            norms = np.linalg.norm(A, axis=0)
+            cols = [k for k in range(3) if norms[k] > 1e-6 * max(float(norms.max()), 1e-300)]
             dr, cov, _ = solve(cols)
             sd_full = np.sqrt(np.clip(np.diag(cov), 0, None))
+            sd_full[[k for k in range(3) if k not in cols]] = math.inf
             # an axis the trials do not resolve (|dr| < n_sigma sd) is left as the file has it: moving it by
             # an estimate that is mostly noise would worsen held-out data
-            cols = [k for k in cols if abs(dr[k]) >= n_sigma * sd_full[k]]
-            if len(cols) < 3:
+            resolved = [k for k in cols if abs(dr[k]) >= n_sigma * sd_full[k]]
+            if resolved != cols:
+                cols = resolved
                 dr, cov, _ = solve(cols)
         except np.linalg.LinAlgError:
             return None
@@ -838,8 +853,10 @@ class _LeverArm(_Hypothesis):
 
 
 class _TimeOffset(_Hypothesis):
-    """One sensor's clock: its channels' lags behind the twin, less the lag common to all sensors
-    (a common lag is the twin's phase, not a clock)."""
+    """One sensor's clock.  Where the stream measures the roll rate (an IMU's gyro, the pose's roll), its
+    lag behind the median IMU from the data alone (:func:`vtwin.clocks.stream_lags`, per trial; the spread
+    over trials sets the uncertainty); otherwise its channels' lags behind the twin, less the lag common to
+    all sensors (a common lag is the twin's phase, not a clock)."""
 
     effect = "sensor_time_offset"
 
@@ -850,8 +867,33 @@ class _TimeOffset(_Hypothesis):
     def channels(self, c):
         return channel_group(c) == self.sensor
 
+    def _data_lags(self, names):
+        """This stream's lag behind the median IMU in each trial, from the data alone (vtwin.clocks: the
+        roll rate every IMU and the pose measure), corrected for the lag the twin already carries."""
+        from .clocks import stream_lags
+
+        prior = float(self.base.model.vessel.sensor_time_offsets.get(self.sensor, 0.0))
+        out = []
+        for n in names:
+            lag = stream_lags(self.ws.trials[n]).get(self.sensor)
+            if lag is not None:
+                out.append((lag[0] - prior, lag[1], n))
+        return out
+
     def fit(self, names):
         ws, v = self.ws, self.base
+        data = self._data_lags(names)
+        if data:  # measured between the streams, the twin's own phase errors do not enter
+            lags = np.array([d[0] for d in data])
+            off = float(np.median(lags))
+            sd = max(float(np.std(lags, ddof=1) / math.sqrt(lags.size)) if lags.size > 1 else 0.0,
+                     float(np.median([d[1] for d in data])))
+            prior = float(v.model.vessel.sensor_time_offsets.get(self.sensor, 0.0))
+            doc = self._doc({"sensor": self.sensor, "offset_s": off})
+            return _Fit({"sensor": self.sensor, "offset_s": off, "total_offset_s": prior + off},
+                        {"offset_s": sd}, doc, abs(off) / sd if sd > 0 else math.nan,
+                        [f"lag behind the median IMU from the data alone (roll rate of each stream) in "
+                         f"{len(data)} trial(s): {', '.join(f'{d[0]:+.3f} s' for d in data)}"])
         own, common = [], []
         for n in names:
             for c, item in ws.lags(v, n).items():
@@ -1345,7 +1387,10 @@ def residual_misfit(errs: dict, opts) -> dict:
 
 
 _NEEDS = (  # a reason a candidate was not kept -> what data would have helped
-    ("standard deviations from no change", "longer trials or a decay at another heel would tighten its parameter"),
+    ("standard deviations from no change", "its parameter is not resolved from no change (within the data's and, "
+                                           "for KG, kxx and restoring, the twin's own added-mass uncertainty): "
+                                           "longer trials, a decay at another heel or a converged BEM mesh would "
+                                           "tighten it"),
     ("of the held-out misfit of its channels", "it explains too little of what remains: the cause is likely outside "
                                                "the library"),
     ("held-out misfit over all channels grows", "it improves its own channels at the expense of others: a "

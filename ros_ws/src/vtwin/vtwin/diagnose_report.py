@@ -324,7 +324,12 @@ def write_outputs(diag, trials: list, out_dir, *, twin_label: str, sindy: dict |
     out.mkdir(parents=True, exist_ok=True)
     twin_path = None
     if diag.selected:
-        name = Path(twin_label).stem if twin_label.endswith((".yaml", ".yml")) else twin_label
+        if twin_label.endswith((".yaml", ".yml")):
+            name = Path(twin_label).stem
+        else:  # a label ("vessel file carried by the recordings"): the file's own name, no spaces
+            name = str(diag.updated_doc.get("name") or "twin").replace(" ", "_").replace("/", "_")
+            if twin_label.replace("_", "").isalnum():
+                name = twin_label
         twin_path = out / f"{name}_diagnosed.yaml"
         doc = json.loads(json.dumps(diag.updated_doc))
         header = (f"# written by vtwin diagnose: {twin_label} with {', '.join(diag.selected_effects)} added\n"

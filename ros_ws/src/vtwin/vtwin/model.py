@@ -93,7 +93,8 @@ def _mooring_matrix(vessel: Vessel, to_hydro, cog_h) -> np.ndarray:
 
 
 def natural_frequency_estimates(vessel: Vessel, hs: Hydrostatics) -> dict:
-    """Rough natural frequencies (rad/s) of the free heave, roll and pitch before any BEM solve.
+    """Rough natural frequencies (rad/s) of the free heave, roll, pitch and moored surge, sway, yaw before
+    any BEM solve.
 
     Added mass guessed as the strip value of a half circle of the beam for heave (rho pi B^2 / 8 per
     metre, between 0.3 and 2 times the mass), 25 % of the roll and 100 % of the pitch inertia: enough
@@ -107,6 +108,17 @@ def natural_frequency_estimates(vessel: Vessel, hs: Hydrostatics) -> dict:
     a33 = min(max(rho * np.pi * breadth ** 2 / 8.0 * vessel.lpp, 0.3 * m), 2.0 * m)
     guesses = {"heave": (C[2, 2], m + a33), "roll": (C[3, 3], 1.25 * m * k[0] ** 2),
                "pitch": (C[4, 4], 2.0 * m * k[1] ** 2)}
+    # a mooring's horizontal modes (added mass guessed: 10 % surge, 50 % sway and yaw): the grid must
+    # reach them, or the twin's slow surge, sway and yaw take the added mass of the lowest solved frequency
+    mo = vessel.mooring
+    kh = {"surge": mo.surge, "sway": mo.sway, "yaw": mo.yaw}
+    for sp in mo.springs:
+        d = np.asarray(sp.direction, float)
+        d = d / max(float(np.linalg.norm(d)), 1e-300)
+        kh["surge"] += sp.stiffness * d[0] ** 2
+        kh["sway"] += sp.stiffness * d[1] ** 2
+    guesses.update({"surge": (kh["surge"], 1.1 * m), "sway": (kh["sway"], 1.5 * m),
+                    "yaw": (kh["yaw"], 1.5 * m * k[2] ** 2)})
     return {name: float(np.sqrt(c / mm)) for name, (c, mm) in guesses.items()
             if name in vessel.loading.free_dofs and c > 0}
 

@@ -1,0 +1,74 @@
+"""The diagnosis on recordings of the independent truth generator (truthgen): the CI sample.
+
+The full matrix (effects x hulls x seeds x rates) is the generated page
+docs/validation_diagnose_independent.md (scripts/validate_diagnose_independent.py); CI keeps these
+short campaigns: decays from two heels held 5-20 s before release, one 600 s beam-sea trial, 10 Hz."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import yaml
+
+pytestmark = pytest.mark.slow
+
+
+def _campaign(tmp_path, effect, seed=3):
+    from truthgen.campaign import CampaignSpec, make_campaign
+
+    out = tmp_path / effect
+    truth = make_campaign(CampaignSpec(hull="box100", effect=effect, rate_hz=10.0, seed=seed, wave_duration_s=600.0,
+                                       hs_m=(2.5,), decay_s=180.0), out)
+    return out, truth
+
+
+def _diagnose(trials, doc):
+    from vtwin.diagnose import DiagnoseOptions, diagnose
+    from vtwin.diagnose_report import prepare_trials
+
+    trials, notes, _ = prepare_trials(trials)
+    d = diagnose(doc, trials, options=DiagnoseOptions(max_effects=1))
+    return d, notes
+
+
+def _load(case):
+    from vessel_sim.diagnose_cli import load_trials
+
+    trials, _, carried = load_trials([case])
+    return trials, yaml.safe_load((case / "vessel.yaml").read_text())
+
+
+def test_control_selects_nothing_and_says_what_remains(tmp_path):
+    case, _ = _campaign(tmp_path, "none")
+    trials, doc = _load(case)
+    d, notes = _diagnose(trials, doc)
+    assert d.selected_effects == []
+    res = d.fit_detail["residual"]
+    # the twin's own BEM differs from truthgen's: the honest report says the misfit is above the noise floor
+    if not res["explained"]:
+        assert d.explanation.startswith("Not explained") and "noise floor" in d.explanation
+    else:
+        assert d.explanation.startswith("Nothing is missing")
+    assert sum("held" in n and "released at" in n for n in notes) == 2
+
+
+def test_held_then_released_decays_diagnose_as_when_trimmed_at_release(tmp_path):
+    case, truth = _campaign(tmp_path, "gm_error")
+    trials, doc = _load(case)
+    d_held, _ = _diagnose(trials, doc)
+    trimmed = []
+    for tr in trials:
+        if tr.kind == "decay":
+            t_rel = truth["trials"][tr.name]["release_t_s"]
+            keep = tr.t_s >= t_rel
+            tr = replace(tr, t_s=tr.t_s[keep], pose6=tr.pose6[keep],
+                         imu={p: (t[t >= t_rel], f[t >= t_rel], w[t >= t_rel]) for p, (t, f, w) in tr.imu.items()})
+        trimmed.append(tr)
+    d_cut, _ = _diagnose(trimmed, doc)
+    assert d_held.selected_effects == d_cut.selected_effects == ["gm_error"]
+    kg = [next(c for c in d.candidates if c.label == "gm_error").parameters["kg_offset_m"] for d in (d_held, d_cut)]
+    # the same KG within 2 % of the concealed 0.6 m; each within 10 % of it
+    assert abs(kg[0] - kg[1]) < 0.012, kg
+    assert all(abs(k - 0.6) < 0.06 for k in kg), kg
