@@ -198,7 +198,14 @@ def test_control_finds_nothing(campaign_dir):
     _check_contract(report)
     assert report["selected_effects"] == []
     assert report["updated_twin"] is None
-    assert "Nothing is missing" in report["explanation"]
+    # the claim "explains the recordings within their noise" only where the residual test says so
+    # (the twin replays its own recordings from a noisy probe record: some channels stay above the floor)
+    residual = report["fit"]["residual"]
+    if residual["explained"]:
+        assert report["explanation"].startswith("Nothing is missing"), report["explanation"]
+    else:
+        assert "does not reproduce the recordings to their noise" in report["explanation"]
+        assert "Nothing is missing" not in report["explanation"]
 
 
 @pytest.mark.slow

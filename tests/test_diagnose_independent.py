@@ -48,7 +48,8 @@ def test_control_selects_nothing_and_says_what_remains(tmp_path):
     res = d.fit_detail["residual"]
     # the twin's own BEM differs from truthgen's: the honest report says the misfit is above the noise floor
     if not res["explained"]:
-        assert d.explanation.startswith("Not explained") and "noise floor" in d.explanation
+        assert "does not reproduce the recordings to their noise" in d.explanation and "noise floor" in d.explanation
+        assert "Nothing is missing" not in d.explanation
     else:
         assert d.explanation.startswith("Nothing is missing")
     assert sum("held" in n and "released at" in n for n in notes) == 2

@@ -737,13 +737,32 @@ class _Knuckle(_Hypothesis):
         return f"{self.effect}:gz_knuckle"
 
 
+MIN_MOORING_PERIODS = 3.0
+
+
 class _Mooring(_Hypothesis):
     effect = "mooring_stiffness"
+
+    def _periods(self) -> float:
+        from .locate import longest_natural_period
+
+        return longest_natural_period(self.base.model, self.base.ds)
+
+    def _long_enough(self, names) -> list:
+        """Trials lasting MIN_MOORING_PERIODS of the slowest mode: over less, a stiffness change is
+        confounded with the twin's sway-roll coupling (truthgen's 240 s decays of a 120 s sway mooring
+        gave a factor 0.87 +- 0.007 where the truth was 1)."""
+        t = self._periods()
+        return [n for n in names if float(self.ws.trials[n].t_s[-1] - self.ws.trials[n].t_s[0])
+                >= MIN_MOORING_PERIODS * t]
 
     def applicable(self):
         mo = self.base.model.vessel.mooring
         if not (mo.springs or mo.surge or mo.sway or mo.yaw):
             return "the vessel file has no mooring (a free-floating twin); add mooring to the file to test this"
+        if not self._long_enough(list(self.ws.trials)):
+            return (f"no trial lasts {MIN_MOORING_PERIODS:g} periods of the slowest moored mode "
+                    f"({self._periods():.0f} s): record a longer decay of surge, sway or yaw")
         return None
 
     def channels(self, c):
@@ -753,6 +772,9 @@ class _Mooring(_Hypothesis):
         def make(x):
             return self._doc({"stiffness_factor": float(10 ** np.atleast_1d(x)[0])})
         # decays carry the horizontal transients (natural periods of surge, sway, yaw on the mooring)
+        names = self._long_enough(names)
+        if not names:
+            return None
         waves = [n for n in names if self.ws.trials[n].kind == "decay"] or names
         x = self._minimise_E(make, waves, -1.0, 1.0, None, xatol=0.01)
         sd = float(_gn_std(self.ws, make, [x], [0.01], waves, self.channels)[0])
@@ -1418,8 +1440,8 @@ def _explanation(selected, ties, candidates, weak, residual=None) -> str:
                  + (f" ({residual['test']})" if residual else "") + ". No effect of the library "
                  "removed enough of the held-out misfit to earn its keep")
         else:
-            s = ("Not explained: no effect of the library removed enough of the held-out misfit to be kept, and the "
-                 "twin does not explain the recordings: " + _unexplained_text(residual))
+            s = ("No effect of the library removed enough of the held-out misfit to be kept, but the twin does not "
+                 "reproduce the recordings to their noise: " + _unexplained_text(residual))
         if best is not None:
             s += f" (best: {best.label}, {100 * best.score:.1f} %: {'; '.join(best.reasons)}"
             needs = [n for key, n in _NEEDS if any(key in r for r in best.reasons)]
