@@ -1112,16 +1112,20 @@ def _separating_test(a: str, b: str) -> str:
 
 # ----------------------------------------------------------------------------- the procedure
 def _folds(trials: list) -> list[tuple[list, list]]:
-    """Two-fold split across trials, alternating within each kind sorted by amplitude/sea state."""
+    """Two-fold split across trials, alternating within each kind from the largest amplitude/sea state
+    down, the largest decay to one fold and the largest sea to the other: each fold then holds a
+    large-amplitude trial, so that an effect that appears only at large heels (a knuckle, viscous damping)
+    can be fitted on either fold."""
     by_kind = {}
     for tr in trials:
         key = "decay" if tr.kind == "decay" else "wave"
         by_kind.setdefault(key, []).append(tr)
     a, b = [], []
-    for lst in by_kind.values():
-        lst = sorted(lst, key=lambda t: (float(t.meta.get("initial_roll_deg") or t.meta.get("hs_m") or 0.0), t.name))
+    for j, lst in enumerate(by_kind[k] for k in ("decay", "wave") if k in by_kind):
+        # largest first: the largest decay to one fold, the largest sea to the other
+        lst = sorted(lst, key=lambda t: (-float(t.meta.get("initial_roll_deg") or t.meta.get("hs_m") or 0.0), t.name))
         for i, tr in enumerate(lst):
-            (a if i % 2 == 0 else b).append(tr.name)
+            (a if (i + j) % 2 == 0 else b).append(tr.name)
     if not a or not b:
         return []
     return [(a, b), (b, a)]
