@@ -51,7 +51,6 @@ def _concealed(truth):
 def _score(truth, report):
     e = truth["effect"]
     label, key = EXPECTED[e]
-    sel = [c for c in report["candidates"] if c.get("kept") and c["round"] == 1]
     first = report["selected_effects"][0] if report["selected_effects"] else None
     first_label = next((c["label"] for c in report["candidates"] if c.get("kept")), None) if first else None
     out = {"first": first_label or "nothing", "right": False, "param": None, "concealed": _concealed(truth),
@@ -75,7 +74,6 @@ def _score(truth, report):
         else:
             err, scale = abs(got - conc), abs(conc)
         out.update(param=got, sd=sd, param_ok=err <= 0.1 * scale, within_1sd=(sd is not None and err <= sd))
-    del sel
     return out
 
 

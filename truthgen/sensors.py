@@ -7,7 +7,6 @@ bias and quantises.  A sensor may lag (its value at t - lag stamped t).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

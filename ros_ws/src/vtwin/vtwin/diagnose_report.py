@@ -27,7 +27,8 @@ from .clocks import correct_clock_slips
 from .diagnose import _jsonable
 from .locate import TrialData
 
-__all__ = ["prepare_trials", "trim_at_release", "froude_to_full_scale", "sindy_comparison", "write_outputs", "MIN_DECAY_CYCLES", "MIN_WAVE_RECORD_S"]
+__all__ = ["prepare_trials", "trim_at_release", "froude_to_full_scale", "sindy_comparison", "write_outputs",
+           "MIN_DECAY_CYCLES", "MIN_WAVE_RECORD_S"]
 
 ROLL = DOF_NAMES.index("roll")
 MIN_DECAY_CYCLES = 3  # extremes needed for a period and a decrement
