@@ -672,6 +672,8 @@ class _Nonlinear(_Hypothesis):
 # not drawn), a fraction of C44; set on truthgen's box100 campaigns without a knuckle, whose fitted
 # stiffening was -0.024 to -0.032 (three seeds), against 0.6 concealed
 KNUCKLE_STIFFENING_SD = 0.05
+KNUCKLE_EVIDENCE_SIGMA = 2.0  # the fit runs only when the decays' period ratio changes with heel by this many sd
+KNUCKLE_EVIDENCE_MIN = 0.002  # ... and by 0.2 % at least (truthgen controls: 1.0062 at 3 and at 6 deg)
 
 
 class _Knuckle(_Hypothesis):
@@ -686,11 +688,25 @@ class _Knuckle(_Hypothesis):
 
     effect = "nonlinear_restoring"
     # of the largest heel: a knuckle lower than a quarter of it is a change of GM (gm_error's)
-    KNUCKLE_FRACTIONS = (0.3, 0.5, 0.7, 0.9)
+    KNUCKLE_FRACTIONS = (0.3, 0.55, 0.8)
 
     def applicable(self):
-        if not _roll_decays(self.ws, list(self.ws.trials)):
+        decays = _roll_decays(self.ws, list(self.ws.trials))
+        if not decays:
             return "no roll decay with a pose: a GZ change above a heel shows in the period against amplitude"
+        # evidence first (the fit replays every trial dozens of times): the recorded-to-twin period ratio
+        # must change with the decay amplitude by more than KNUCKLE_EVIDENCE_SIGMA combined sd
+        figs = _decay_figures(self.ws, self.base, decays)
+        if len(figs) >= 2:
+            figs = sorted(figs, key=lambda f: f[0])
+            lo, hi = figs[0][1], figs[-1][1]
+            d = abs(hi.period_ratio - lo.period_ratio)  # the twin's own (common) period error cancels here
+            sd = math.hypot(hi.period_ratio_uncertainty, lo.period_ratio_uncertainty)
+            if d < max(KNUCKLE_EVIDENCE_SIGMA * sd, KNUCKLE_EVIDENCE_MIN):
+                return (f"the recorded-to-twin roll period ratio does not change with the decay heel "
+                        f"({lo.period_ratio:.4f} at {math.degrees(figs[0][0]):.1f} deg, {hi.period_ratio:.4f} at "
+                        f"{math.degrees(figs[-1][0]):.1f} deg: a change of {d:.4f}, below "
+                        f"max({KNUCKLE_EVIDENCE_SIGMA:g} sd, {KNUCKLE_EVIDENCE_MIN:g}))")
         return None
 
     def fit(self, names):
@@ -714,15 +730,15 @@ class _Knuckle(_Hypothesis):
         best = None
         for f in self.KNUCKLE_FRACTIONS:
             k = f * amp_deg
-            g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, xatol=0.01, maxiter=10)
+            g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, xatol=0.02, maxiter=8)
             e = E(k, g)
             if best is None or e < best[0]:
                 best = (e, k, g)
         _, k, g = best
         step = self.KNUCKLE_FRACTIONS[1] - self.KNUCKLE_FRACTIONS[0]
         k = _minimise_scalar(lambda k_: E(k_, g), max(0.25 * amp_deg, k - step * amp_deg),
-                             min(amp_deg, k + step * amp_deg), xatol=0.02 * amp_deg, maxiter=8)
-        g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, x0=g, xatol=0.005, maxiter=10)
+                             min(amp_deg, k + step * amp_deg), xatol=0.03 * amp_deg, maxiter=6)
+        g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, x0=g, xatol=0.01, maxiter=6)
         sd = _gn_std(ws, make, [k, g], [0.02 * amp_deg, 0.02], fit_names, self.channels)
         # a stiffening is a C44 change above the knuckle: the twin's added-mass uncertainty allows 2 dT/T of it
         sd[1] = math.hypot(sd[1], 2.0 * _model_period_fraction(self.base.model, self.base.ds, ws.opts),
