@@ -70,7 +70,8 @@ def _score(truth, report):
         if isinstance(got, list):
             err = math.dist(got, conc)
             scale = math.hypot(*conc)
-            sd = math.hypot(*sd) if isinstance(sd, list) else sd
+            # an axis the motions do not excite has no sd (null): it was left as the file has it
+            sd = math.hypot(*[x for x in sd if x is not None]) if isinstance(sd, list) else sd
         else:
             err, scale = abs(got - conc), abs(conc)
         out.update(param=got, sd=sd, param_ok=err <= 0.1 * scale, within_1sd=(sd is not None and err <= sd))
