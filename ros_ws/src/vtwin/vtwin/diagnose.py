@@ -174,6 +174,7 @@ class Workspace:
         self._runs: dict = {}
         self._errs: dict = {}
         self._lags: dict = {}
+        self._stream_lags: dict = {}
         self._dyn: dict = {}
         self.notes: list = []
         self.replays = 0
@@ -319,6 +320,16 @@ class Workspace:
                         out[(n, c)] = val
                 elif not is_band:
                     out[(n, c)] = val
+        return out
+
+    def stream_lags(self, name: str) -> dict:
+        """:func:`vtwin.clocks.stream_lags` of a trial, computed once (the data do not change with the variant:
+        every time-offset hypothesis, fold and round reads the same cross-correlations)."""
+        out = self._stream_lags.get(name)
+        if out is None:
+            from .clocks import stream_lags
+
+            out = self._stream_lags[name] = stream_lags(self.trials[name])
         return out
 
     def lags(self, v: _Variant, name: str) -> dict:
@@ -908,12 +919,10 @@ class _TimeOffset(_Hypothesis):
     def _data_lags(self, names):
         """This stream's lag behind the median IMU in each trial, from the data alone (vtwin.clocks: the
         roll rate every IMU and the pose measure), corrected for the lag the twin already carries."""
-        from .clocks import stream_lags
-
         prior = float(self.base.model.vessel.sensor_time_offsets.get(self.sensor, 0.0))
         out = []
         for n in names:
-            lag = stream_lags(self.ws.trials[n]).get(self.sensor)
+            lag = self.ws.stream_lags(n).get(self.sensor)
             if lag is not None:
                 out.append((lag[0] - prior, lag[1], n))
         return out
