@@ -298,3 +298,83 @@ def test_free_mask_and_pair_selection():
     assert all(p["dof_i"] == p["dof_j"] for p in m1.pairs)
     with pytest.raises(RadiationFitError, match="free must be a"):
         fit_radiation(ds, free=[1, 0, 1])
+
+
+# ----------------------------------------------------------------------------- a database moved to a new CoG
+def test_moved_fit_is_the_parent_fit_transformed(shipped):
+    # a KG change moves the database (vtwin.hydrodb.transformed); its memory is T^T K T exactly, so the
+    # parent's realisation moved by T must reproduce the moved database as well as the parent's fit does
+    # the parent (both within the fit's tolerance of the moved coefficients)
+    from vtwin.hydrodb import derivation, transformed
+    from vtwin.radiation import moved
+
+    name, model, ds, m = shipped
+    new_rc = np.asarray(ds.attrs["rotation_center"], float) + np.array([1.5, 0.0, 0.8])
+    ds2 = transformed(ds, origin_shift=np.zeros(3), rotation_center=new_rc)
+    parent, T = derivation(ds2)
+    m2 = moved(m, T)
+    assert m2 is not None  # every DOF free: nothing the moved velocities reach is missing
+    for w in (0.3, 0.8, 1.5):
+        np.testing.assert_allclose(m2.frequency_response([w])[0], T.T @ m.frequency_response([w])[0] @ T,
+                                   rtol=1e-9, atol=1e-9 * np.abs(m2.frequency_response([w])[0]).max())
+    omega, A, B, A_inf = radiation_data(ds2)
+    H = m2.frequency_response(omega)
+    for i in range(6):
+        data = B[:, i, i] + 1j * omega * (A[:, i, i] - A_inf[i, i])
+        mod = H[:, i, i] + 1j * omega * (m2.a_inf[i, i] - A_inf[i, i])
+        assert np.linalg.norm(mod - data) / np.linalg.norm(data) < 1.5 * m.tol, (DOF_NAMES[i],)
+    # the record is only trusted while the coefficients are those of the transform
+    ds3 = ds2.copy(deep=True)
+    ds3.radiation_damping.values[0] *= 1.01
+    assert derivation(ds3) is None
+
+
+def test_moved_fit_refuses_a_held_dof_it_would_need():
+    # roll free about a new centre 1 m lower moves sway about the old one: a fit without sway lacks
+    # that memory, so it is not moved (the twin fits the moved database itself)
+    from vtwin.hydrodb import _shift_matrix
+    from vtwin.radiation import moved
+
+    omega = GRID
+    ds = _analytic_db(omega)
+    free = np.array([False, False, True, True, False, False])
+    m = fit_radiation(ds, free=free)
+    T = _shift_matrix(np.array([0.0, 0.0, 1.0]))
+    assert moved(m, T) is None
+    assert moved(m, _shift_matrix(np.array([0.0, 0.0, 0.0]))) is not None
+
+
+def test_twin_on_a_moved_database_reuses_the_parent_fit(monkeypatch):
+    # the diagnosis's KG variants: no new fit, and the decay of the moved twin matches that of a twin
+    # fitted on the moved database directly: two fits of the same data, each within its 2 % tolerance;
+    # measured on wtiv with KG + 0.5 m: roll period 14.51975 s vs 14.51989 s (1e-5), damping ratio 0.04860
+    # vs 0.04863 (6e-4); tolerances 0.1 % and 1 %, well above that and well below a KG effect (0.5 m
+    # moves the period by several per cent)
+    from vtwin import radiation as rad
+    from vtwin.model import derived_database
+    from vtwin.timedomain import _FIT_CACHE, TimeDomainTwin, decay_test
+    from vtwin.vessel import load_vessel
+
+    base = build_model("wtiv")
+    ds = load_database(base, build=False)
+    TimeDomainTwin(base, ds).radiation  # the parent's fit, cached
+    doc = load_vessel("wtiv")
+    import yaml
+    d = yaml.safe_load(doc.text)
+    d["loading"]["cog_m"][2] += 0.5
+    from vtwin.vessel import parse_vessel
+    m2 = build_model(parse_vessel(d, source="kg variant", base=doc.path.parent))
+    ds2 = derived_database(m2, base, ds)
+    calls = []
+    real = rad.robust_fit
+    monkeypatch.setattr(rad, "robust_fit", lambda *a, **k: calls.append(1) or real(*a, **k))
+    tw = TimeDomainTwin(m2, ds2)
+    assert tw.radiation is not None and not calls
+    assert all(p.get("moved") for p in tw.radiation.pairs)
+    _, ana = decay_test(tw, "roll", 0.05, dt_s=0.1, duration_s=200.0)
+    _FIT_CACHE.clear()
+    tw_direct = TimeDomainTwin(m2, ds2.assign_attrs(derived_from=""))
+    _, ana_d = decay_test(tw_direct, "roll", 0.05, dt_s=0.1, duration_s=200.0)
+    assert calls  # the direct twin did fit
+    assert ana.as_dict()["period_s"] == pytest.approx(ana_d.as_dict()["period_s"], rel=1e-3)
+    assert ana.as_dict()["damping_ratio"] == pytest.approx(ana_d.as_dict()["damping_ratio"], rel=0.01)

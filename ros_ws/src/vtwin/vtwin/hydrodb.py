@@ -149,6 +149,35 @@ def _shift_matrix(d) -> np.ndarray:
     return T
 
 
+RADIATION_VARS = ("omega", "added_mass", "radiation_damping", "added_mass_inf")
+"""The variables a radiation fit depends on (:func:`content_hash`)."""
+
+
+def content_hash(ds: xr.Dataset) -> str:
+    """SHA-1 of the radiation coefficients (:data:`RADIATION_VARS`): what a radiation fit depends on."""
+    import hashlib
+
+    h = hashlib.sha1()
+    for name in RADIATION_VARS:
+        h.update(np.ascontiguousarray(ds[name].values, dtype=float).tobytes())
+    return h.hexdigest()
+
+
+def derivation(ds: xr.Dataset):
+    """(parent content hash, T) when ``ds`` is :func:`transformed` from a parent and its radiation
+    coefficients are still those of the transform, else None: its radiation memory is then the parent's
+    moved by T (velocities q_P = T q_Q, forces T^T)."""
+    import json
+
+    rec = ds.attrs.get("derived_from")
+    if not rec:
+        return None
+    d = json.loads(rec)
+    if d.get("self") != content_hash(ds):
+        return None
+    return d["parent"], np.asarray(d["T"], float)
+
+
 def transformed(ds: xr.Dataset, *, origin_shift, rotation_center) -> xr.Dataset:
     """The database expressed in another frame with parallel axes and about another point.
 
@@ -187,7 +216,10 @@ def transformed(ds: xr.Dataset, *, origin_shift, rotation_center) -> xr.Dataset:
             out[name].values[...] = x @ T  # (T^T X) for each (omega, beta): row vector times T
     if "hydrostatic_stiffness" in out:
         out = out.drop_vars("hydrostatic_stiffness")
+    import json
+
     out.attrs["rotation_center"] = new_rc
+    out.attrs["derived_from"] = json.dumps({"parent": content_hash(ds), "self": content_hash(out), "T": T.tolist()})
     out.attrs["source"] = (str(ds.attrs.get("source", "")) +
                            f"; moved by {s.round(6).tolist()} m, about {new_rc.round(6).tolist()} m")
     return out

@@ -1087,6 +1087,25 @@ def refined_database(ds, factor: int = 3):
                                     "influenced_dof": ds.influenced_dof.values}, attrs=dict(ds.attrs))
 
 
+def moved(model: RadiationModel, T: np.ndarray) -> RadiationModel | None:
+    """The memory model about another point: velocities about the old point are ``T`` times those about
+    the new one, forces go back by ``T^T`` (``vtwin.hydrodb.transformed``), so ``Br T``, ``T^T Cr`` and
+    ``T^T A_inf T``; the kernel is exactly T^T K T and its passivity and stability are those of the model.
+    None when a free DOF about the new point moves a DOF about the old one that the model leaves out
+    (a held sway under a free roll whose centre moved): the memory of that DOF is missing, so refit."""
+    T = np.asarray(T, float)
+    free = np.asarray(model.free, bool)
+    reached = np.any(np.abs(T[:, free]) > 1e-12, axis=1)
+    if np.any(reached & ~free):
+        return None
+    pairs = [dict(p, moved=True) for p in model.pairs]
+    a_db = None if model.a_inf_database is None else T.T @ model.a_inf_database @ T
+    return RadiationModel(Ar=model.Ar, Br=model.Br @ T, Cr=T.T @ model.Cr, block_sizes=model.block_sizes,
+                          pairs=pairs, a_inf=T.T @ model.a_inf @ T, omega=model.omega, free=model.free,
+                          tol=model.tol, max_order=model.max_order, warnings=list(model.warnings),
+                          a_inf_database=a_db)
+
+
 def _scaled_pair(model: RadiationModel, index: int, alpha: float) -> RadiationModel:
     """The model with the memory of one off-diagonal pair scaled by ``alpha`` (its states' outputs)."""
     Cr = model.Cr.copy()

@@ -712,16 +712,20 @@ def point_kinematics(model: VesselModel, r_body, x, v, a) -> dict:
 _FIT_CACHE: dict = {}  # radiation fits by database content: twins of one database share one fit
 
 
-def _fit_key(ds: xr.Dataset, free: np.ndarray, args: dict) -> str:
-    """Hash of what a radiation fit depends on (the fit takes seconds; its inputs hash in microseconds)."""
+def _fit_key(ds: xr.Dataset, free: np.ndarray, args: dict, content: str | None = None) -> str:
+    """Hash of what a radiation fit depends on (the fit takes seconds; its inputs hash in microseconds):
+    the coefficients (``content``, :func:`vtwin.hydrodb.content_hash` of ``ds`` by default), free DOFs
+    and settings."""
     import hashlib
 
-    h = hashlib.sha1()
-    for name in ("omega", "added_mass", "radiation_damping", "added_mass_inf"):
-        h.update(np.ascontiguousarray(ds[name].values, dtype=float).tobytes())
+    from .hydrodb import content_hash
+
+    h = hashlib.sha1((content or content_hash(ds)).encode())
     h.update(np.asarray(free, bool).tobytes())
     h.update(repr(sorted(args.items())).encode())
     return h.hexdigest()
+
+
 class TimeDomainTwin:
     """A vessel set up for time-domain runs (radiation fit, matrices, wells, nonlinear model).
 
@@ -765,11 +769,23 @@ class TimeDomainTwin:
         return M, Mi
 
     def _fit(self):
-        """(model or None, notes) of :func:`vtwin.radiation.robust_fit`, cached per database and settings."""
+        """(model or None, notes) of :func:`vtwin.radiation.robust_fit`, cached per database and settings.
+        A database moved to another centre (a KG being fitted, :func:`vtwin.model.derived_database`) takes
+        its parent's fit moved with it (:func:`vtwin.radiation.moved`, exact) when the parent was fitted."""
         if self._radiation_notes is None:
-            from .radiation import robust_fit
+            from .hydrodb import derivation
+            from .radiation import moved, robust_fit
 
-            key = _fit_key(self.ds, self.model.free, dict(self._rad_args, strict=self.strict_radiation))
+            settings = dict(self._rad_args, strict=self.strict_radiation)
+            key = _fit_key(self.ds, self.model.free, settings)
+            der = derivation(self.ds) if key not in _FIT_CACHE else None
+            if der is not None:
+                pkey = _fit_key(None, self.model.free, settings, content=der[0])
+                parent = _FIT_CACHE.get(pkey)
+                if parent is not None and parent[0] is not None:
+                    m = moved(parent[0], der[1])
+                    if m is not None:
+                        _FIT_CACHE[key] = (m, list(parent[1]))
             if key not in _FIT_CACHE:
                 t0 = time.perf_counter()
                 fit, notes = robust_fit(self.ds, free=self.model.free, strict=self.strict_radiation,
