@@ -25,6 +25,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -78,6 +80,19 @@ def _score(truth, report):
     return out
 
 
+def imu_filter_delay_s(rate_hz: float, period_s: float) -> float:
+    """Group delay of truthgen's IMU anti-alias filter (2nd-order Butterworth at 0.4 of the sample rate,
+    run on the integrator's fine step, so nearly analog) at the roll period: what an IMU lags the motion
+    by, and so what a pose clock offset measured against the IMUs lacks."""
+    from scipy.signal import butter, freqs
+
+    b, a = butter(2, 2 * math.pi * 0.4 * rate_hz, analog=True)
+    w0 = 2 * math.pi / period_s
+    w = np.array([0.999 * w0, 1.001 * w0])
+    ph = np.unwrap(np.angle(freqs(b, a, worN=w)[1]))
+    return float(-(ph[1] - ph[0]) / (w[1] - w[0]))
+
+
 def _case_dir(root, hull, effect, seed, rate):
     return root / f"{hull}_{effect}_s{seed}_{rate:g}hz"
 
@@ -123,7 +138,8 @@ def main(argv=None) -> int:
                 el = (out / "elapsed_s.txt").read_text().strip() if (out / "elapsed_s.txt").exists() else "?"
                 rows.append({"case": case.name, "hull": hull, "effect": effect, "seed": seed, "rate_hz": rate,
                              "white_noise": truth.get("white_noise"), "elapsed_s": el,
-                             "residual": (rep.get("fit", {}).get("residual") or {}), **_score(truth, rep)})
+                             "residual": (rep.get("fit", {}).get("residual") or {}),
+                             "roll_period_s": truth.get("roll_natural_period_s"), **_score(truth, rep)})
                 print(json.dumps(rows[-1], default=str), flush=True)
     write_page(a.page, rows)
     return 0
@@ -155,6 +171,22 @@ def write_page(path: Path, rows: list) -> None:
     if tot:
         lines.append(f"Concealed effect first selected (or, for `trial_time_offset`, found and moved back): "
                      f"{sum(r['right'] for r in tot)} of {len(tot)}.")
+    cov = [r for r in ok if r.get("within_1sd") is not None]
+    if cov:
+        lines.append(f"Fitted parameter within 1 sd of the concealed value: {sum(bool(r['within_1sd']) for r in cov)} "
+                     f"of {len(cov)} (a Gaussian sd would hold about two thirds); within 10 %: "
+                     f"{sum(bool(r['param_ok']) for r in cov)} of {len(cov)}.")
+    lagged = [r for r in ok if r["effect"] == "sensor_time_offset" and r.get("param") is not None]
+    if lagged:
+        lines += ["", "A pose clock offset is measured against the IMUs, which truthgen filters (2nd-order "
+                  "Butterworth at 0.4 of the rate) and the pose not; their group delay at the roll period is part "
+                  "of the lag, not of the clock:", "",
+                  "| case | concealed s | IMU filter delay s | concealed - delay s | recovered s | sd s |",
+                  "|---|---|---|---|---|---|"]
+        for r in lagged:
+            d = imu_filter_delay_s(r["rate_hz"], r.get("roll_period_s") or 10.0)
+            lines.append(f"| {r['case']} | {r['concealed']:.3f} | {d:.4f} | {r['concealed'] - d:.3f} | "
+                         f"{r['param']:.4f} | {r['sd']:.4f} |")
     lines += ["", "## Every case", "",
               "| case | rate Hz | white noise | first selected | right | concealed | recovered +- sd | within 10 % "
               "| within 1 sd | explained (residual test) | s |",

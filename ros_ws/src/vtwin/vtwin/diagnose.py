@@ -358,11 +358,12 @@ class Workspace:
             self._lags[key] = out
         return out
 
-    def residuals(self, v: _Variant, names, channels=None) -> tuple[np.ndarray, float]:
-        """Normalised residual samples (subsampled to ``max_residual_samples`` per channel) and N / N_eff,
-        the mean over channels of the AR(1) factor (1 + r1) / (1 - r1) (>= 1)."""
-        res, ratios = [], []
-        for n in names:
+    def residuals(self, v: _Variant, names, channels=None) -> tuple[np.ndarray, float, np.ndarray]:
+        """Normalised residual samples (subsampled to ``max_residual_samples`` per channel), N / N_eff (the
+        mean over channels of the AR(1) factor (1 + r1) / (1 - r1), >= 1) and each sample's trial index
+        (the position of its trial in ``names``)."""
+        res, ratios, groups = [], [], []
+        for i, n in enumerate(names):
             run = self.run(v, n)
             for c, ch in self.chan[n].items():
                 if not ch["informative"] or (channels is not None and not channels(c)):
@@ -374,13 +375,14 @@ class Workspace:
                 r = (ch["y"] - (yt - yt.mean())) / ch["sd"]
                 rs = r[::max(1, r.size // self.opts.max_residual_samples)]
                 res.append(rs)
+                groups.append(np.full(rs.size, i))
                 d0 = rs - rs.mean()
                 d = float(np.dot(d0, d0))
                 r1 = min(max(float(np.dot(d0[:-1], d0[1:]) / d) if d > 0 else 0.0, 0.0), 0.999)
                 ratios.append((1 + r1) / (1 - r1))
         if not res:
-            return np.zeros(0), 1.0
-        return np.concatenate(res), float(np.mean(ratios))
+            return np.zeros(0), 1.0, np.zeros(0, int)
+        return np.concatenate(res), float(np.mean(ratios)), np.concatenate(groups)
 
 
 def _excess(errs: dict, channels=None) -> tuple[float, float, float, int]:
@@ -398,10 +400,13 @@ def _excess(errs: dict, channels=None) -> tuple[float, float, float, int]:
 
 # ----------------------------------------------------------------------------- fitting helpers
 def _gn_std(ws: Workspace, make, theta, steps, names, channels=None) -> np.ndarray:
-    """Gauss-Newton standard deviations of parameters theta (central differences of the residuals)."""
+    """Standard deviations of parameters theta: the larger of the Gauss-Newton value (central
+    differences of the residuals, inflated by the residuals' AR(1) factor) and the leave-one-trial-out
+    jackknife (:func:`_trial_jackknife_std`), which holds the model error a trial shares across its
+    samples and the disagreement between trials."""
     theta = np.atleast_1d(np.asarray(theta, float))
     v0 = ws.variant(make(theta))
-    r0, n_factor = ws.residuals(v0, names, channels)
+    r0, n_factor, groups = ws.residuals(v0, names, channels)
     if r0.size <= theta.size:
         return np.full(theta.size, math.nan)
     J = np.zeros((r0.size, theta.size))
@@ -409,8 +414,8 @@ def _gn_std(ws: Workspace, make, theta, steps, names, channels=None) -> np.ndarr
         tp, tm = theta.copy(), theta.copy()
         tp[k] += h
         tm[k] -= h
-        rp, _ = ws.residuals(ws.variant(make(tp)), names, channels)
-        rm, _ = ws.residuals(ws.variant(make(tm)), names, channels)
+        rp, _, _ = ws.residuals(ws.variant(make(tp)), names, channels)
+        rm, _, _ = ws.residuals(ws.variant(make(tm)), names, channels)
         if rp.size != r0.size or rm.size != r0.size:
             return np.full(theta.size, math.nan)
         J[:, k] = (rp - rm) / (2 * h)
@@ -419,7 +424,30 @@ def _gn_std(ws: Workspace, make, theta, steps, names, channels=None) -> np.ndarr
         cov = s2 * np.linalg.inv(J.T @ J) * n_factor
     except np.linalg.LinAlgError:
         return np.full(theta.size, math.nan)
-    return np.sqrt(np.clip(np.diag(cov), 0, None))
+    sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    jk = _trial_jackknife_std(J, r0, groups)
+    return np.where(np.isfinite(jk), np.fmax(sd, jk), sd)
+
+
+def _trial_jackknife_std(J: np.ndarray, r: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """Leave-one-trial-out jackknife sd of a least-squares fit, linearised: without trial i the
+    Gauss-Newton step from theta is -H_i^-1 g_i (H_i, g_i the normal matrix and gradient of the other
+    trials), and var = (G - 1) / G sum_i (step_i - mean)^2 over the G trials whose omission leaves the
+    parameters determined.  NaN with fewer than two such trials (a single decay cannot be left out)."""
+    steps = []
+    ids = np.unique(groups)
+    for i in ids:
+        keep = groups != i
+        Jk, rk = J[keep], r[keep]
+        H = Jk.T @ Jk
+        if Jk.shape[0] <= J.shape[1] or np.linalg.cond(H) > 1e12:
+            continue
+        steps.append(-np.linalg.solve(H, Jk.T @ rk))
+    if len(steps) < 2:
+        return np.full(J.shape[1], math.nan)
+    st = np.array(steps)
+    g = st.shape[0]
+    return np.sqrt((g - 1) / g * ((st - st.mean(axis=0)) ** 2).sum(axis=0))
 
 
 def _minimise_scalar(fun, lo, hi, *, x0=None, xatol, maxiter=16):
@@ -826,7 +854,7 @@ class _LeverArm(_Hypothesis):
         ws, v = self.ws, self.base
         r0 = np.asarray(v.model.vessel.points[self.point], float)
         rows, rhs, groups = [], [], []
-        for n in names:
+        for i_trial, n in enumerate(names):
             run = ws.run(v, n)
             from .timedomain import point_kinematics
             for ax in range(3):
@@ -848,10 +876,10 @@ class _LeverArm(_Hypothesis):
                 y = ch["y"][::step] - (base_f - base_f.mean())
                 rows.append(A / ch["sd"])
                 rhs.append(y / ch["sd"])
-                groups.append(y.size)
+                groups.append(np.full(y.size, i_trial))
         if not rows:
             return None
-        A, y = np.vstack(rows), np.concatenate(rhs)
+        A, y, groups = np.vstack(rows), np.concatenate(rhs), np.concatenate(groups)
         n_sigma = self.ws.opts.n_sigma
 
         def solve(cols):
@@ -867,6 +895,13 @@ class _LeverArm(_Hypothesis):
             r1 = min(max(r1, 0.0), 0.999)
             cov = np.zeros((3, 3))
             cov[np.ix_(cols, cols)] = s2 * np.linalg.inv(Ak.T @ Ak) * (1 + r1) / (1 - r1)
+            # no smaller than the spread of the leave-one-trial-out estimates (residual y - A dr: J = -A)
+            jk = _trial_jackknife_std(-Ak, res, groups)
+            for j, k in enumerate(cols):
+                if math.isfinite(jk[j]) and jk[j] ** 2 > cov[k, k]:
+                    scale = jk[j] / math.sqrt(cov[k, k]) if cov[k, k] > 0 else 1.0
+                    cov[k, :] *= scale
+                    cov[:, k] *= scale
             return dr, cov, r1
         try:
             # an axis the motions do not excite (moving the point along it changes no reading: x in a

@@ -1,0 +1,60 @@
+"""The leave-one-trial-out jackknife that sets a diagnosis parameter's sd where trials disagree."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vtwin.diagnose import _trial_jackknife_std
+
+
+def _campaign(rng, theta, n_trials, n_samples, trial_sd, noise_sd):
+    """A slope measured in trials that each carry their own model error (a slope change per trial)."""
+    J, r, groups = [], [], []
+    for i in range(n_trials):
+        x = rng.normal(size=n_samples)
+        y = (theta + rng.normal(scale=trial_sd)) * x + rng.normal(scale=noise_sd, size=n_samples)
+        J.append(x)
+        r.append(y)
+        groups.append(np.full(n_samples, i))
+    return np.concatenate(J)[:, None], np.concatenate(r), np.concatenate(groups)
+
+
+def test_jackknife_covers_the_truth_where_sample_errors_do_not():
+    # trial-level errors (sd 0.1 per trial) dominate the sample noise (0.05 over 2000 samples): the
+    # samples' own least-squares sd is ~0.0005, the real spread of the estimate ~0.1 / sqrt(6)
+    rng = np.random.default_rng(7)
+    hits_jk = hits_ls = 0
+    n_rep = 300
+    for _ in range(n_rep):
+        x, y, g = _campaign(rng, 1.0, 6, 2000, 0.1, 0.05)
+        est = float(np.linalg.lstsq(x, y, rcond=None)[0][0])
+        res = y - est * x[:, 0]
+        sd_ls = float(np.sqrt(res @ res / (y.size - 1) / float(x[:, 0] @ x[:, 0])))
+        sd_jk = float(_trial_jackknife_std(-x, res, g)[0])
+        hits_jk += abs(est - 1.0) < sd_jk
+        hits_ls += abs(est - 1.0) < sd_ls
+    # 1 sd of a jackknife over 6 trials covers like a Student t with 5 degrees of freedom (0.64); the
+    # band 0.52-0.78 is +-3 binomial sd of 300 replications around it
+    assert 0.52 < hits_jk / n_rep < 0.78, hits_jk / n_rep
+    assert hits_ls / n_rep < 0.1, hits_ls / n_rep
+
+
+def test_jackknife_agrees_with_least_squares_on_white_noise():
+    # no trial effect: the jackknife estimates the same sd as the samples' least squares (within 40 %:
+    # a jackknife over 6 trials has about 30 % relative scatter)
+    rng = np.random.default_rng(3)
+    x, y, g = _campaign(rng, 2.0, 6, 500, 0.0, 0.3)
+    est = float(np.linalg.lstsq(x, y, rcond=None)[0][0])
+    res = y - est * x[:, 0]
+    sd_ls = float(np.sqrt(res @ res / (y.size - 1) / float(x[:, 0] @ x[:, 0])))
+    sd_jk = float(_trial_jackknife_std(-x, res, g)[0])
+    assert 0.6 < sd_jk / sd_ls < 1.4, (sd_jk, sd_ls)
+
+
+def test_jackknife_needs_two_trials_that_can_be_left_out():
+    # a parameter only one trial informs cannot be left out with that trial: no jackknife (NaN), and the
+    # caller keeps its least-squares sd
+    x = np.concatenate([np.linspace(-1, 1, 50), np.zeros(50)])[:, None]
+    r = np.random.default_rng(1).normal(size=100)
+    g = np.repeat([0, 1], 50)
+    assert np.isnan(_trial_jackknife_std(-x, r, g)[0])
