@@ -2,7 +2,9 @@
 
 The same runs as ``docs/validation_hulls.md`` (``vtwin.validation_hulls``) for three hulls of the family
 (the others are on the page): a flat 120 m barge in deep water, a 0.45 m basin section in 1 m of water and
-a spherical buoy given as a mesh file, whose heave coefficients are checked against Hulme (1982).  No argument beyond the vessel document: grid, panels, checks and the radiation model are the
+a spherical buoy given as a mesh file, whose heave coefficients are checked against Hulme (1982), and a
+truncated vertical cylinder in finite depth given as offsets, checked against the eigenfunction matching of
+Yeung (1981).  No argument beyond the vessel document: grid, panels, checks and the radiation model are the
 defaults.  Tolerances and their reasons are given with each assertion.
 """
 
@@ -13,7 +15,8 @@ import pytest
 from vtwin.validation_hulls import hull_family, run_hull
 
 
-@pytest.fixture(scope="module", params=["barge_120x36", "model_section", "buoy_sphere"])
+@pytest.fixture(scope="module", params=["barge_120x36", "model_section", "buoy_sphere",
+                                                "cylinder_r5"])
 def hull(request, tmp_path_factory):
     mp = pytest.MonkeyPatch()
     mp.setenv("VTWIN_CACHE_DIR", str(tmp_path_factory.mktemp("hydrodb")))
@@ -70,3 +73,22 @@ def test_buoy_heave_matches_hulme(hull):
     assert len(rows) >= 6, rows  # K R 0.1-2.5 lie inside the default grid
     for r in rows:
         assert abs(r["a_error"]) < 0.03 and abs(r["b_error"]) < 0.03, r
+
+
+@pytest.mark.slow
+def test_cylinder_heave_matches_the_eigenfunction_solution(hull):
+    # the truncated cylinder's default database (1624 hull panels of 0.625 m) against
+    # vtwin.cylinder_reference (truncation change < 1e-3, see its test).  A33 within 3 % (measured
+    # -0.1..-0.9 %).  B33 within 5 % of the largest B33 of the rows (measured -0.9..-3.5 %): constant
+    # panels converge to first order in their size, and on this cylinder B33 is low by 3.1 % at 2808
+    # panels and 4.3 % at 1248 (capytaine at k0 a 0.6, measured while choosing the case), so the
+    # default's 2-4 % is that bias; above k0 a = 1 B33 falls as exp(-2 k T), which makes a fraction of
+    # the local value meaningless there (-9 % of a value 6x below the peak at k0 a = 1.5)
+    if "cylinder" not in hull:
+        pytest.skip("only the cylinder has the eigenfunction reference")
+    rows = hull["cylinder"]["rows"]
+    assert len(rows) >= 6, rows  # k0 a 0.1-2 lie inside the default grid
+    for r in rows:
+        assert abs(r["a_error"]) < 0.03 and abs(r["b_error_of_peak"]) < 0.05, r
+        if r["k0a"] <= 1.0:
+            assert abs(r["b_error"]) < 0.07, r

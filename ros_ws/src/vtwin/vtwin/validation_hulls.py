@@ -11,6 +11,8 @@ hull the page shows
   against B(w_n) / (2 sqrt((M + A(w_n)) C)) (uncoupled, of the DOF's own term);
 * for the spherical buoy (a ``hull.mesh_file`` hull), heave added mass and damping against Hulme's
   published coefficients of the floating hemisphere;
+* for the truncated vertical cylinder (a ``hull.offsets`` hull in finite depth), heave added mass and
+  damping against the eigenfunction matching of Yeung (1981) (:mod:`vtwin.cylinder_reference`);
 * the amplitude of heave and roll in regular beam waves of small amplitude at 0.8 w_n (least squares
   at the wave frequency over periods 10-30, with the free oscillation at w_n and a drift fitted beside
   it) against the RAO at that frequency.
@@ -30,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from . import DOF_NAMES
+from .cylinder_reference import heave_coefficients
 from .hydrocheck import notes_of
 from .model import build_model, load_database
 from .response import compute_rao, critical_damping, natural_frequency
@@ -126,6 +129,27 @@ def _wigley(name="wigley_80x12", L=80.0, B=12.0, T=5.0, D=8.0) -> dict:
     }
 
 
+def _cylinder(name="cylinder_r5", R=5.0, T=5.0, D=9.0, depth=20.0) -> dict:
+    """A truncated vertical cylinder (a buoy) as a ``hull.offsets`` hull: circular stations, cosine-spaced
+    towards the ends, wall-sided; finite depth (h / T = 4)."""
+    th = np.linspace(0.0, math.pi, 25)
+    xs = R * (1.0 - np.cos(th))
+    zs = np.unique(np.concatenate([np.linspace(0.0, T, 6), [D]]))
+    hb = np.sqrt(np.maximum(R * R - (xs - R) ** 2, 0.0))
+    kg = 0.5 * T  # ballasted: KB = T / 2, BM = R^2 / (4 T) = 1.25 m, so GM = BM
+    return {
+        "schema": "vessel/1", "name": name,
+        "description": f"truncated vertical cylinder R {R:g} m, T {T:g} m in {depth:g} m of water (offsets)",
+        "source": "vtwin.validation_hulls; heave coefficients against the eigenfunction matching of Yeung (1981)",
+        "environment": {"water_density_kg_m3": 1025.0, "gravity_m_s2": 9.81, "water_depth_m": depth},
+        "hull": {"offsets": {"stations_x_m": xs.round(6).tolist(), "waterlines_z_m": zs.tolist(),
+                             "half_breadths_m": np.repeat(hb[:, None], zs.size, axis=1).round(6).tolist()}},
+        "loading": {"draft_m": T, "cog_m": [R, 0.0, kg], "radii_of_gyration_m": [0.45 * D, 0.45 * D, 0.7 * R],
+                    "free_dofs": ["heave", "roll"]},
+        "points": {"top": [R, 0.0, D]},
+    }
+
+
 def hull_family(workdir: str | Path | None = None) -> dict:
     """name -> vessel document.  Proportions span L/B 2-8 and B/T 2-6, full and model scale, deep and
     finite water, sharp and round bilges, box, offsets and mesh-file hulls; KG and radii are typical of
@@ -141,6 +165,7 @@ def hull_family(workdir: str | Path | None = None) -> dict:
                               depth=1.0, rho=1000.0,
                               description="basin model section 0.9 x 0.45 m in 1.0 m of water, B/T 3"),
         "wigley_80x12": _wigley(),
+        "cylinder_r5": _cylinder(),
     }
     if workdir is not None:
         fam["buoy_sphere"] = _buoy(Path(workdir))
@@ -163,6 +188,39 @@ def hulme_comparison(model, ds) -> dict | None:
         rows.append({"kR": kr, "a33": a, "a33_hulme": a_ref, "b33": b, "b33_hulme": b_ref,
                      "a_error": a / a_ref - 1, "b_error": b / b_ref - 1})
     return {"rows": rows, "max_error": max((max(abs(r["a_error"]), abs(r["b_error"])) for r in rows), default=None)}
+
+
+CYLINDER_KA = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0)
+"""k_0 a of the cylinder comparison (those inside the default grid are used)."""
+
+
+def cylinder_comparison(model, ds, radius: float) -> dict:
+    """Heave A33 and B33 of the truncated cylinder against :func:`vtwin.cylinder_reference.heave_coefficients`
+    at the k_0 a of :data:`CYLINDER_KA` inside the grid; errors of B33 also relative to the largest
+    reference B33 of the rows (the scale of the damping in the band)."""
+    env = model.vessel.environment
+    rho, g, h, T = env.water_density, env.gravity, env.water_depth, model.vessel.loading.draft_aft
+    norm = rho * math.pi * radius ** 2 * T
+    om = ds.omega.values
+    rows = []
+    for ka in CYLINDER_KA:
+        k = ka / radius
+        w = math.sqrt(g * k * math.tanh(k * h))
+        if not om[0] <= w <= om[-1]:
+            continue
+        ref = heave_coefficients(w, radius, T, h, rho=rho, g=g)
+        a = float(np.interp(w, om, ds.added_mass.values[:, 2, 2]))
+        b = float(np.interp(w, om, ds.radiation_damping.values[:, 2, 2]))
+        rows.append({"k0a": ka, "omega_rad_s": w, "a33": a / norm, "a33_ref": ref["a33"] / norm,
+                     "b33": b / (norm * w), "b33_ref": ref["b33"] / (norm * w),
+                     "a_error": a / ref["a33"] - 1, "b_error": b / ref["b33"] - 1,
+                     "b_error_of_peak": 0.0, "ref_truncation_change": ref["truncation_change"],
+                     "ref_energy_flux_error": ref["b33_energy_flux"] / ref["b33"] - 1})
+    if rows:
+        peak = max(r["b33_ref"] * r["omega_rad_s"] for r in rows)
+        for r in rows:
+            r["b_error_of_peak"] = (r["b33"] - r["b33_ref"]) * r["omega_rad_s"] / peak
+    return {"rows": rows, "radius_m": radius, "normalisation": "A33 / (rho pi a^2 T), B33 / (rho pi a^2 T omega)"}
 
 
 def harmonic_amplitude(t, x, w, *, others=(), t0=0.0) -> float:
@@ -195,6 +253,8 @@ def run_hull(doc: dict, *, regular: bool = True) -> dict:
            "checks": {k: c.get("ok") for k, c in quality["checks"].items()}, "decays": {}, "regular": {}}
     if "mesh_file" in doc["hull"] and doc["name"].startswith("buoy_sphere"):
         out["hulme"] = hulme_comparison(model, ds)
+    if doc["name"].startswith("cylinder"):
+        out["cylinder"] = cylinder_comparison(model, ds, radius=0.5 * max(doc["hull"]["offsets"]["stations_x_m"]))
     g = model.vessel.environment.gravity
     scale = model.vessel.loading.draft_aft
     for dof, x0 in (("heave", 0.1 * scale), ("roll", math.radians(3.0))):
@@ -286,6 +346,22 @@ def write_page(path: str | Path = "docs/validation_hulls.md", *, names=None) -> 
             for x in r["hulme"]["rows"]:
                 L.append(f"| {x['kR']:g} | {x['a33']:.4f} | {x['a33_hulme']:.4f} | {100 * x['a_error']:+.2f} % | "
                          f"{x['b33']:.4f} | {x['b33_hulme']:.4f} | {100 * x['b_error']:+.2f} % |")
+    for r in results:
+        if r.get("cylinder"):
+            c = r["cylinder"]
+            L += ["", f"## {r['name']}: heave against the eigenfunction matching of Yeung (1981)", "",
+                  f"{c['normalisation']} of the default database ({r['hull_panels']} hull panels), interpolated to "
+                  "k_0 a inside the grid, against `vtwin.cylinder_reference` (Yeung's formulation; his paper gives "
+                  "figures only, so the reference numbers are computed here). Its truncation: the change from half "
+                  "the terms; its damping also from the far-field energy flux. B33 error also as a fraction of "
+                  "the largest reference B33 of the rows (the damping decays as exp(-2 k T) above the peak).", "",
+                  "| k0 a | omega rad/s | A33 | reference | error | B33 | reference | error | of peak | "
+                  "reference truncation | energy flux vs pressure |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+            for x in c["rows"]:
+                L.append(f"| {x['k0a']:g} | {x['omega_rad_s']:.4g} | {x['a33']:.4f} | {x['a33_ref']:.4f} | "
+                         f"{100 * x['a_error']:+.2f} % | {x['b33']:.4f} | {x['b33_ref']:.4f} | "
+                         f"{100 * x['b_error']:+.2f} % | {100 * x['b_error_of_peak']:+.2f} % | "
+                         f"{x['ref_truncation_change']:.1e} | {x['ref_energy_flux_error']:.1e} |")
     notes = sorted({n for r in results for d in r["decays"].values() for n in d["notes"]})
     if notes:
         L += ["", "## Notes of the runs", ""] + [f"- {n}" for n in notes]
