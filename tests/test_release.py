@@ -103,3 +103,30 @@ def test_prepare_trials_cuts_a_held_decay_at_its_release_and_says_so():
                     initial_roll_rad=0.07, meta={"trial": "decay_4deg"})
     (same,), notes0, _ = prepare_trials([tr0])
     assert same.t_s.size == keep.sum() and same.meta["release"]["in_motion"] and not notes0
+
+
+@pytest.mark.parametrize("dof,x0,period_s,zeta,unit_noise", [
+    ("heave", 0.8, 8.0, 0.15, 2e-3),    # heave: heavily damped, in metres
+    ("pitch", 0.03, 6.5, 0.08, 1e-4),   # pitch, in radians
+])
+def test_heave_and_pitch_decays_are_cut_on_their_own_dof(dof, x0, period_s, zeta, unit_noise):
+    # /trial dof names the decaying DOF; the release is found on it (roll is at rest), and the pose,
+    # which starts 4 s after the IMUs (a tracker that locks on late), sets the cut for every stream
+    from vtwin import DOF_NAMES
+
+    fs, hold = 20, 9.4
+    t, y = _record(period_s, fs, hold, x0, noise=unit_noise, zeta=zeta, seed=2)
+    k = DOF_NAMES.index(dof)
+    late = t >= 4.0
+    pose = np.zeros((late.sum(), 6))
+    pose[:, k] = y[late]
+    pose[:, 3] = 1e-4 * np.random.default_rng(5).standard_normal(late.sum())
+    f = np.tile([0.0, 0.0, 9.81], (t.size, 1))
+    tr = TrialData(kind="decay", t_s=t[late], pose6=pose, imu={"P1": (t, f, np.zeros_like(f))}, probes={},
+                   heading_rad=None, initial_roll_rad=None, meta={"trial": f"{dof}_decay", "dof": dof})
+    (cut,), notes, _ = prepare_trials([tr])
+    rel = cut.meta["release"]
+    assert rel["dof"] == dof and not rel["in_motion"]
+    assert abs(rel["t_s"] - hold) < 0.02 * period_s, rel
+    assert cut.t_s[0] >= hold - 1.0 / fs and cut.imu["P1"][0][0] >= cut.t_s[0] - 1.0 / fs
+    assert any(f"{dof}, released at" in n for n in notes), notes
