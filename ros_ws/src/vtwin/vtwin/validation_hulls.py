@@ -310,7 +310,7 @@ def write_page(path: str | Path = "docs/validation_hulls.md", *, names=None) -> 
          "the run that wrote this page. Each vessel file has no `hydrodynamics` block: grid and panels come from "
          "the hull (`docs/vessel_file.md`, *Default BEM settings*), the database is checked and repaired, the "
          "twin runs with its default radiation model. Tolerances are those of `tests/test_hull_family.py`.", "",
-         "| hull | grid rad/s | panel m | hull panels | database s | checks | repaired / noted |",
+         "| hull | grid rad/s | panel m | hull panels | database s (load time when cached) | checks | repaired / noted |",
          "|---|---|---|---|---|---|---|"]
     for r in results:
         g = r["grid_rad_s"]
