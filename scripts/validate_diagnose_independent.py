@@ -4,6 +4,8 @@
     python scripts/validate_diagnose_independent.py                     # the default matrix
     python scripts/validate_diagnose_independent.py --hulls box100 --effects none gm_error --seeds 1
     python scripts/validate_diagnose_independent.py --reuse             # rewrite the page from existing reports
+    python scripts/validate_diagnose_independent.py --basin --hulls bilge80 --effects viscous_roll_damping none
+                                                        # model-basin campaigns: regular waves, 1:40, 50 Hz
 
 Campaigns go to ``bags/independent/<hull>_<effect>_s<seed>_<rate>hz`` (made if missing), reports to
 ``bags/independent_diagnosed/``.  The diagnosis gets the recording directory only (the vessel file the
@@ -18,6 +20,7 @@ within 10 % of the concealed value (lever arm: of its 3 m; time offset: of its 0
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import subprocess
@@ -80,6 +83,17 @@ def _score(truth, report):
     return out
 
 
+def _also_kept(report) -> list:
+    """Effects kept after the first, as 'label (parameter = value)'."""
+    kept = [c for c in report["candidates"] if c.get("kept")][1:]
+    out = []
+    for c in kept:
+        par = {k: v for k, v in c["parameters"].items() if isinstance(v, (int, float)) and k != "total_offset_s"}
+        k, v = next(iter(par.items()), ("", None))
+        out.append(f"{c['label']} ({k} = {v:.3g})" if v is not None else c["label"])
+    return out
+
+
 def imu_filter_delay_s(rate_hz: float, period_s: float) -> float:
     """Group delay of truthgen's IMU anti-alias filter (2nd-order Butterworth at 0.4 of the sample rate,
     run on the integrator's fine step, so nearly analog) at the roll period: what an IMU lags the motion
@@ -93,8 +107,8 @@ def imu_filter_delay_s(rate_hz: float, period_s: float) -> float:
     return float(-(ph[1] - ph[0]) / (w[1] - w[0]))
 
 
-def _case_dir(root, hull, effect, seed, rate):
-    return root / f"{hull}_{effect}_s{seed}_{rate:g}hz"
+def _case_dir(root, hull, effect, seed, rate, basin=False):
+    return root / f"{hull}{'_basin' if basin else ''}_{effect}_s{seed}_{rate:g}hz"
 
 
 def main(argv=None) -> int:
@@ -111,36 +125,47 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "bags" / "independent_diagnosed")
     ap.add_argument("--page", type=Path, default=ROOT / "docs" / "validation_diagnose_independent.md")
     ap.add_argument("--reuse", action="store_true")
+    ap.add_argument("--basin", action="store_true",
+                    help="model-basin campaigns (truthgen --basin): decays and regular beam waves around the roll "
+                         "resonance, records at model scale --scale, --basin-rate-hz")
+    ap.add_argument("--scale", type=float, default=40.0)
+    ap.add_argument("--basin-rate-hz", type=float, default=50.0)
+    ap.add_argument("--basin-wave-duration-s", type=float, default=600.0)
     a = ap.parse_args(argv)
     rows = []
-    for hull in a.hulls:
-        for effect in a.effects:
-            for seed in range(1, a.seeds + 1):
-                rate = a.rates_hz[(seed - 1) % len(a.rates_hz)]
-                case = _case_dir(a.bags, hull, effect, seed, rate)
-                out = _case_dir(a.out, hull, effect, seed, rate)
-                if not (case / "truth.json").exists():
-                    if a.reuse:
-                        continue
-                    make_campaign(CampaignSpec(hull=hull, effect=effect, rate_hz=rate, seed=seed,
-                                               wave_duration_s=a.wave_duration_s, white_noise=(seed % 2 == 0)), case)
-                if not (out / "report.json").exists() and not a.reuse:
-                    t0 = time.perf_counter()
-                    subprocess.run([str(ROOT / "vtwin"), "diagnose", "--recorded", str(case), "--out", str(out),
-                                    "--no-plots", "--no-rrd", "--no-baseline"], check=False,
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                    (out / "elapsed_s.txt").write_text(f"{time.perf_counter() - t0:.1f}\n") if out.exists() else None
-                if not (out / "report.json").exists():
-                    rows.append({"case": case.name, "hull": hull, "effect": effect, "error": "no report"})
-                    continue
-                truth = json.loads((case / "truth.json").read_text())
-                rep = json.loads((out / "report.json").read_text())
-                el = (out / "elapsed_s.txt").read_text().strip() if (out / "elapsed_s.txt").exists() else "?"
-                rows.append({"case": case.name, "hull": hull, "effect": effect, "seed": seed, "rate_hz": rate,
-                             "white_noise": truth.get("white_noise"), "elapsed_s": el,
-                             "residual": (rep.get("fit", {}).get("residual") or {}),
-                             "roll_period_s": truth.get("roll_natural_period_s"), **_score(truth, rep)})
-                print(json.dumps(rows[-1], default=str), flush=True)
+    kinds = [False, True] if a.reuse else [a.basin]  # --reuse: every campaign found, basin ones too
+    for basin, hull, effect, seed in itertools.product(kinds, a.hulls, a.effects, range(1, a.seeds + 1)):
+        rate = a.basin_rate_hz if basin else a.rates_hz[(seed - 1) % len(a.rates_hz)]
+        case = _case_dir(a.bags, hull, effect, seed, rate, basin)
+        out = _case_dir(a.out, hull, effect, seed, rate, basin)
+        if not (case / "truth.json").exists():
+            if a.reuse:
+                continue
+            if basin:
+                spec = CampaignSpec(hull=hull, effect=effect, rate_hz=rate, seed=seed, basin=True,
+                                    scale=a.scale, wave_duration_s=a.basin_wave_duration_s)
+            else:
+                spec = CampaignSpec(hull=hull, effect=effect, rate_hz=rate, seed=seed,
+                                    wave_duration_s=a.wave_duration_s, white_noise=(seed % 2 == 0))
+            make_campaign(spec, case)
+        if not (out / "report.json").exists() and not a.reuse:
+            t0 = time.perf_counter()
+            subprocess.run([str(ROOT / "vtwin"), "diagnose", "--recorded", str(case), "--out", str(out),
+                            "--no-plots", "--no-rrd", "--no-baseline"], check=False,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            (out / "elapsed_s.txt").write_text(f"{time.perf_counter() - t0:.1f}\n") if out.exists() else None
+        if not (out / "report.json").exists():
+            rows.append({"case": case.name, "hull": hull, "effect": effect, "error": "no report"})
+            continue
+        truth = json.loads((case / "truth.json").read_text())
+        rep = json.loads((out / "report.json").read_text())
+        el = (out / "elapsed_s.txt").read_text().strip() if (out / "elapsed_s.txt").exists() else "?"
+        rows.append({"case": case.name, "hull": hull, "effect": effect, "seed": seed, "rate_hz": rate, "basin": basin,
+                     "white_noise": truth.get("white_noise"), "elapsed_s": el,
+                     "residual": (rep.get("fit", {}).get("residual") or {}),
+                     "roll_period_s": truth.get("roll_natural_period_s"), "also_kept": _also_kept(rep),
+                     **_score(truth, rep)})
+        print(json.dumps(rows[-1], default=str), flush=True)
     write_page(a.page, rows)
     return 0
 
@@ -152,6 +177,11 @@ def write_page(path: Path, rows: list) -> None:
              "sensor model; decays held 5-20 s before release, some pushed; beam seas stated `coming_from`; probes",
              "25 m off each side, positions in `/trial`).  `tests/test_truthgen.py` checks that it shares no code",
              "with the twin.", ""]
+    if any(r.get("basin") for r in rows):
+        lines += ["Cases named `*_basin_*` are model-basin campaigns (`truthgen.campaign --basin`): the same decays and",
+                  "regular beam waves at 0.8-1.25 of the roll natural frequency, their amplitude set for a nominal",
+                  "linear resonant roll of 5 deg; probes upwave, abeam off the bow and downwave, one to two beams from",
+                  "the model; every record at model scale 1:40 and 50 Hz, `/trial scale` saying so.", ""]
     ok = [r for r in rows if "error" not in r]
     eff = sorted({r["effect"] for r in ok})
     firsts = sorted({r["first"] for r in ok})
@@ -177,6 +207,10 @@ def write_page(path: Path, rows: list) -> None:
                      f"of {len(cov)} (a Gaussian sd would hold about two thirds); within 10 %: "
                      f"{sum(bool(r['param_ok']) for r in cov)} of {len(cov)}.")
     lagged = [r for r in ok if r["effect"] == "sensor_time_offset" and r.get("param") is not None]
+    if any("sensor_time_offset:pose" in a for r in ok for a in r.get("also_kept") or []):
+        lines += ["", "A `sensor_time_offset:pose` kept after the concealed effect is the IMUs' filter delay (below): "
+                  "the pose is not filtered, so it leads the IMUs by that much in the data; the twin, told nothing "
+                  "of the filter, sees it as a pose clock."]
     if lagged:
         lines += ["", "A pose clock offset is measured against the IMUs, which truthgen filters (2nd-order "
                   "Butterworth at 0.4 of the rate) and the pose not; their group delay at the roll period is part "
@@ -189,8 +223,8 @@ def write_page(path: Path, rows: list) -> None:
                          f"{r['param']:.4f} | {r['sd']:.4f} |")
     lines += ["", "## Every case", "",
               "| case | rate Hz | white noise | first selected | right | concealed | recovered +- sd | within 10 % "
-              "| within 1 sd | explained (residual test) | s |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| within 1 sd | also kept | explained (residual test) | s |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def f(v):
         if v is None:
@@ -202,14 +236,15 @@ def write_page(path: Path, rows: list) -> None:
         return str(v)
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['case']} | | | {r['error']} | | | | | | | |")
+            lines.append(f"| {r['case']} | | | {r['error']} | | | | | | | | |")
             continue
         res = r.get("residual") or {}
         expl = "-" if not res else ("yes" if res.get("explained") else
                                     f"no ({res.get('unexplained_entries')}/{res.get('entries')})")
         rec = "-" if r.get("param") is None else f"{f(r['param'])} +- {f(r.get('sd'))}"
         lines.append(f"| {r['case']} | {r['rate_hz']:g} | {r['white_noise']} | {r['first']} | {r['right']} | "
-                     f"{f(r['concealed'])} | {rec} | {f(r['param_ok'])} | {f(r.get('within_1sd'))} | {expl} | "
+                     f"{f(r['concealed'])} | {rec} | {f(r['param_ok'])} | {f(r.get('within_1sd'))} | "
+                     f"{'; '.join(r.get('also_kept') or []) or '-'} | {expl} | "
                      f"{r['elapsed_s']} |")
     path.write_text("\n".join(lines) + "\n")
     print(f"wrote {path}")

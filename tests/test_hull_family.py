@@ -55,9 +55,10 @@ def test_decay_damping_matches_the_frequency_domain(hull):
 @pytest.mark.slow
 def test_regular_wave_response_matches_the_rao(hull):
     # linear twin, wave amplitude 1 % of the draft: the steady amplitude at the wave frequency equals the
-    # RAO within 7 %.  The fit's own error is 2-4 %; on the barge the sway-roll memory is scaled by 0.85
-    # to make the fit passive (its damping matrix is nearly singular: roll about G radiates the same wave
-    # as sway), which moves its roll by -5.0 % (measured); heave and the other hulls are within 2.1 %
+    # RAO within 7 %.  The fit's own error is 2-4 %; on the barge the sway-roll memory is scaled by
+    # 0.85-0.89 to make the fit passive (its damping matrix is nearly singular: roll about G radiates the
+    # same wave as sway), which moved its roll by -5.0 % (grid from 0.104 rad/s) and -2.6 % (grid widened
+    # to 0.009 rad/s for the sway mooring), measured; heave and the other hulls are within 2.5 %
     for dof, d in hull["regular"].items():
         assert abs(d["error"]) < 0.07, (hull["name"], dof, d)
 

@@ -16,7 +16,9 @@ This package makes such recordings, and imports nothing from ``vtwin`` or ``vess
 * sensors: an IMU model (rigid-body kinematics, a 2nd-order Butterworth anti-alias filter at 0.4 of the
   sample rate, noise, bias, quantisation), pose and wave probes of its own, at 10, 20 or 50 Hz;
 * recordings written by ``rosbags`` directly, in the ``recording/1`` layout (docs/ros.md), headings
-  stated ``coming_from``, decays held before release.
+  stated ``coming_from``, decays held before release;
+* model-basin campaigns (``--basin``): regular beam waves around the roll resonance, several probes away
+  from the model, records Froude-scaled to model scale (``--scale``) with ``/trial scale`` stated.
 
 What it conceals is in :mod:`truthgen.campaign` (one effect per campaign, or none).
 """

@@ -5,6 +5,15 @@
 writes ``DIR/<trial>/`` recordings (decays from two heels, held before release; beam-sea wave trials
 coming from starboard; optionally a white-noise trial), ``DIR/vessel.yaml`` (the nominal vessel file:
 what the user believes, also on ``/vessel/description``) and ``DIR/truth.json`` (what was concealed).
+
+    python -m truthgen.campaign --hull bilge80 --effect viscous_roll_damping --basin --scale 40 --out DIR
+
+is a model-basin campaign instead: the same decays and regular beam waves at frequencies around the
+roll resonance (``--regular-ratios``, of the nominal w_n), their amplitude set for a nominal linear
+resonant roll of ``--regular-roll-deg``; probes several metres from the model (upwave, abeam, downwave)
+with their positions in ``/trial``; with ``--scale N`` every record is at model scale 1:N (Froude: lengths
+/ N, times / sqrt N, rates x sqrt N) and ``/trial`` says ``scale: "1:N"``; ``--rate-hz`` is then the
+model-scale rate.
 """
 
 from __future__ import annotations
@@ -53,6 +62,10 @@ class CampaignSpec:
     panel_m: float | None = None  # default: the hull's (PANEL_M)
     n_omega: int = 36
     strength: dict = field(default_factory=dict)  # effect parameters (defaults below)
+    basin: bool = False  # regular waves around the roll resonance instead of the irregular seas
+    regular_ratios: tuple = (0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.25)
+    regular_roll_deg: float = 5.0  # nominal linear roll at resonance sets the regular waves' amplitude
+    scale: float | None = None  # model scale 1:scale of the records (None: full scale)
 
 
 def default_strength(effect, hull: Hull) -> dict:
@@ -130,13 +143,32 @@ def build_truth(spec: CampaignSpec, dt: float):
         tr.knuckle_gain = st["gain"]
     extras = {"strength": st, "moor_k": moor_k, "roll_natural_period_s": 2 * math.pi / wn, "b_cr": bcr,
               "coefficients": coef, "gm_true_m": true.gm, "gm_nominal_m": nom.gm}
+    if spec.basin:
+        extras["regular_amplitude_m"] = _amplitude_for_roll(coef, M, C, tr.b1_roll, wn, math.radians(spec.regular_roll_deg))
     return tr, nom, true, extras
+
+
+def full_scale_rate(spec: CampaignSpec) -> float:
+    """The sample rate at full scale, Hz (``rate_hz`` is the records' rate, at model scale when ``scale``)."""
+    return spec.rate_hz / math.sqrt(spec.scale) if spec.scale else spec.rate_hz
+
+
+def _amplitude_for_roll(coef, M, C, b1_roll, wn, roll):
+    """Wave amplitude (m) of a regular beam wave at wn whose linear roll (potential flow + the linear
+    viscous roll damping) is ``roll`` rad."""
+    A = np.array([np.interp(wn, coef.omega, coef.A[:, i, j]) for i in range(3) for j in range(3)]).reshape(3, 3)
+    B = np.array([np.interp(wn, coef.omega, coef.B[:, i, j]) for i in range(3) for j in range(3)]).reshape(3, 3)
+    B[2, 2] += b1_roll
+    X = np.array([np.interp(wn, coef.omega, coef.X[:, j].real) + 1j * np.interp(wn, coef.omega, coef.X[:, j].imag)
+                  for j in range(3)])
+    H = -wn * wn * (M + A) - 1j * wn * B + C
+    return float(roll / abs(np.linalg.solve(H, X)[2]))
 
 
 def _trial_recordings(spec, tr, nom, true, extras, rng):
     """Yield (name, trial dict, pose, imu, probes) of every trial."""
     dt = tr.dt
-    fs = spec.rate_hz
+    fs = full_scale_rate(spec)
     st = extras["strength"]
     points = imu_points(nom)
     cog_nom = np.array([nom.length / 2, 0.0, nom.kg])
@@ -149,12 +181,20 @@ def _trial_recordings(spec, tr, nom, true, extras, rng):
         rel[p] = r - cog_true
     pose_point = cog_nom - cog_true  # the tracker follows what the file calls the CoG
     probes_xy = {"wp_down": (0.0, nom.breadth / 2 + 25.0), "wp_up": (0.0, -(nom.breadth / 2 + 25.0))}
+    if spec.basin:  # a basin's probes: upwave in the tank, abeam of the model off its bow, downwave
+        probes_xy = {"wp_upwave": (0.0, -(nom.breadth / 2 + 2.0 * nom.breadth)),
+                     "wp_abeam": (nom.length / 2 + 1.0 * nom.breadth, 0.0),
+                     "wp_downwave": (0.0, nom.breadth / 2 + 1.0 * nom.breadth)}
     t_epoch = 1000.0 + 100.0 * rng.uniform()  # recordings do not start at 0
     trials = []
     for k, heel in enumerate(spec.decay_heels_deg):
         trials.append(("decay", f"decay_{heel:g}deg", heel))
-    for hs in spec.hs_m:
-        trials.append(("irregular", f"irregular_hs{hs:g}", hs))
+    if spec.basin:
+        for r in spec.regular_ratios:
+            trials.append(("regular", f"regular_{r:g}wn", r))
+    else:
+        for hs in spec.hs_m:
+            trials.append(("irregular", f"irregular_hs{hs:g}", hs))
     if spec.white_noise:
         trials.append(("white_noise", "white_noise_hs1", 1.0))
     i_lag = st.get("trial_index", -1) % len(trials) if spec.effect == "trial_time_offset" else None
@@ -186,8 +226,14 @@ def _trial_recordings(spec, tr, nom, true, extras, rng):
             # fast start would leave it swinging through the record
             dur = spec.wave_duration_s + lead
             n = int(round(dur / dt))
-            sea = Sea.irregular(par, spec.tp_s, beta=math.pi / 2, seed=int(rng.integers(1 << 31)),
-                                white=(kind == "white_noise"), w_lo=0.25, w_hi=min(1.8, extras["coefficients"].omega[-1]))
+            if kind == "regular":
+                w_reg = par * 2 * math.pi / extras["roll_natural_period_s"]
+                amp = extras["regular_amplitude_m"]
+                sea = Sea(np.array([w_reg]), np.array([amp * np.exp(1j * rng.uniform(0, 2 * math.pi))]), math.pi / 2)
+            else:
+                sea = Sea.irregular(par, spec.tp_s, beta=math.pi / 2, seed=int(rng.integers(1 << 31)),
+                                    white=(kind == "white_noise"), w_lo=0.25,
+                                    w_hi=min(1.8, extras["coefficients"].omega[-1]))
             tt = np.arange(n) * dt
             ramp = 0.5 - 0.5 * np.cos(math.pi * np.clip(tt / (0.8 * lead), 0.0, 1.0))
             F = sea.force(tt, extras["coefficients"].omega, extras["coefficients"].X) * ramp[:, None]
@@ -195,10 +241,17 @@ def _trial_recordings(spec, tr, nom, true, extras, rng):
             cut = int(round(lead / dt))  # the recording starts after the start-up transient
             x, v, a, tt = x[cut:], v[cut:], a[cut:], tt[cut:]
             eta = {p: sea.elevation(tt, *xy) for p, xy in probes_xy.items()}
-            meta = {"kind": kind, "trial": name, "hs_m": par, "tp_s": spec.tp_s, "gamma": 3.3 if kind == "irregular" else None,
-                    "heading_deg": 270.0, "heading_convention": "coming_from",
-                    "probe_positions_m": {p: list(xy) for p, xy in probes_xy.items()},
-                    "notes": "beam seas from starboard; probes 25 m off each side"}
+            if kind == "regular":
+                meta = {"kind": kind, "trial": name, "wave_amplitude_m": amp, "wave_period_s": 2 * math.pi / w_reg,
+                        "heading_deg": 270.0, "heading_convention": "coming_from",
+                        "probe_positions_m": {p: list(xy) for p, xy in probes_xy.items()},
+                        "notes": "regular beam waves from starboard; probes upwave, abeam off the bow, downwave"}
+            else:
+                meta = {"kind": kind, "trial": name, "hs_m": par, "tp_s": spec.tp_s,
+                        "gamma": 3.3 if kind == "irregular" else None,
+                        "heading_deg": 270.0, "heading_convention": "coming_from",
+                        "probe_positions_m": {p: list(xy) for p, xy in probes_xy.items()},
+                        "notes": "beam seas from starboard; probes 25 m off each side"}
             truth_rel = {}
         t_int = tt - tt[0] + t_epoch
         t_out = np.arange(t_int[0] + 0.5 / fs, t_int[-1] - 1.0, 1.0 / fs)
@@ -216,7 +269,28 @@ def _trial_recordings(spec, tr, nom, true, extras, rng):
         for p, e in eta.items():
             _, es = sample(t_int, e, fs, SensorSpec(noise=0.003, quantum=1e-4), rng, t_out=t_out)
             probes[p] = (t_out, probes_xy[p], es)
+        if spec.scale:
+            meta, (t_out, pos, rpy), imu, probes = _to_model_scale(spec.scale, meta, (t_out, pos, rpy), imu, probes)
         yield name, meta, (t_out, pos, rpy), imu, probes, {**truth_rel, "pose_lag_s": pose_lag}
+
+
+def _to_model_scale(lam, meta, pose, imu, probes):
+    """Records at model scale 1:lam by Froude similarity: lengths / lam, times / sqrt(lam), angles and
+    accelerations unchanged, angular rates x sqrt(lam)."""
+    ts = math.sqrt(lam)
+    t, pos, rpy = pose
+    imu = {p: (ti / ts, f, w * ts) for p, (ti, f, w) in imu.items()}
+    probes = {p: (ti / ts, (xy[0] / lam, xy[1] / lam), e / lam) for p, (ti, xy, e) in probes.items()}
+    meta = dict(meta, scale=f"1:{lam:g}")
+    for k in ("hs_m", "wave_amplitude_m"):
+        if meta.get(k) is not None:
+            meta[k] = meta[k] / lam
+    for k in ("tp_s", "wave_period_s"):
+        if meta.get(k) is not None:
+            meta[k] = meta[k] / ts
+    if "probe_positions_m" in meta:
+        meta["probe_positions_m"] = {p: [xy[0] / lam, xy[1] / lam] for p, xy in meta["probe_positions_m"].items()}
+    return meta, (t / ts, pos / lam, rpy), imu, probes
 
 
 def make_campaign(spec: CampaignSpec, out: Path) -> dict:
@@ -225,8 +299,9 @@ def make_campaign(spec: CampaignSpec, out: Path) -> dict:
         raise SystemExit(f"error: {out} exists and is not empty; choose a new --out (nothing was written)")
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(spec.seed)
-    k = max(1, math.ceil(1.0 / (spec.rate_hz * 0.05) - 1e-9))
-    dt = 1.0 / (spec.rate_hz * k)  # internal step: the sample interval split in parts of at most 0.05 s
+    fs = full_scale_rate(spec)
+    k = max(1, math.ceil(1.0 / (fs * 0.05) - 1e-9))
+    dt = 1.0 / (fs * k)  # internal step (full scale): the sample interval split in parts of at most 0.05 s
     tr, nom, true, extras = build_truth(spec, dt)
     vy = vessel_yaml(nom, extras["moor_k"])
     (out / "vessel.yaml").write_text(vy)
@@ -238,6 +313,9 @@ def make_campaign(spec: CampaignSpec, out: Path) -> dict:
     truth = {"generator": "truthgen", "hull": spec.hull, "effect": spec.effect, "parameters": st,
              "rate_hz": spec.rate_hz, "seed": spec.seed, "wave_duration_s": spec.wave_duration_s,
              "white_noise": spec.white_noise, "hs_m": list(spec.hs_m), "trials": trials,
+             "basin": spec.basin, "scale": spec.scale,
+             "regular_amplitude_m_full_scale": extras.get("regular_amplitude_m"),
+             "units": "full scale (the records are at model scale 1:scale when scale is set)",
              "roll_natural_period_s": extras["roll_natural_period_s"], "gm_true_m": extras["gm_true_m"],
              "gm_nominal_m": extras["gm_nominal_m"], "coefficients": extras["coefficients"].info,
              "internal_dt_s": dt}
@@ -256,10 +334,16 @@ def main(argv=None) -> int:
     p.add_argument("--white-noise", action="store_true")
     p.add_argument("--panel-m", type=float, default=None)
     p.add_argument("--n-omega", type=int, default=36)
+    p.add_argument("--basin", action="store_true", help="regular waves around the roll resonance (a basin test)")
+    p.add_argument("--regular-ratios", type=float, nargs="+", default=list(CampaignSpec.regular_ratios))
+    p.add_argument("--regular-roll-deg", type=float, default=CampaignSpec.regular_roll_deg)
+    p.add_argument("--scale", type=float, default=None, help="records at model scale 1:SCALE (Froude)")
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     spec = CampaignSpec(hull=a.hull, effect=a.effect, rate_hz=a.rate_hz, seed=a.seed, wave_duration_s=a.wave_duration_s,
-                        hs_m=tuple(a.hs_m), white_noise=a.white_noise, panel_m=a.panel_m, n_omega=a.n_omega)
+                        hs_m=tuple(a.hs_m), white_noise=a.white_noise, panel_m=a.panel_m, n_omega=a.n_omega,
+                        basin=a.basin, regular_ratios=tuple(a.regular_ratios), regular_roll_deg=a.regular_roll_deg,
+                        scale=a.scale)
     truth = make_campaign(spec, Path(a.out))
     print(json.dumps({k: truth[k] for k in ("hull", "effect", "parameters", "roll_natural_period_s")}))
     return 0

@@ -29,7 +29,8 @@ channels it can affect (a physical effect: all channels; a sensor effect: that s
 Selection rule (a hypothesis is kept when all hold):
 
 * cross-validated score ``s = 1 - E_after(held out) / E_before(held out) >= min_score`` (default
-  0.2: it removes at least a fifth of the held-out excess misfit of its channels);
+  0.2: it removes at least a fifth of the held-out excess misfit of its channels), and it improves each
+  held-out fold (every fold's score > 0);
 * its parameter differs from "no change" by more than ``n_sigma`` standard deviations (where it
   has one);
 * the held-out misfit over *all* channels does not grow;
@@ -41,7 +42,8 @@ Selection rule (a hypothesis is kept when all hold):
 Two hypotheses whose scores differ by less than ``tie_margin`` both stay in the explanation, with
 the test that would separate them.
 
-Parameter uncertainties are Gauss-Newton standard deviations from the residuals of the fit
+Parameter uncertainties are the larger of the leave-one-trial-out jackknife (linearised) and the
+Gauss-Newton standard deviations from the residuals of the fit
 (``sigma^2 (J^T J)^-1``), inflated for the residuals' autocorrelation by the AR(1) effective
 sample count ``n (1 - r1) / (1 + r1)`` per channel; the estimates from the two folds are reported
 beside them.
@@ -567,15 +569,37 @@ class _Viscous(_Hypothesis):
             b2_0 = max(0.75 * math.pi * inertia * float(np.median(dp2)), 0.0)
         scale = 0.75 * math.pi * inertia * 0.5  # B2 for a p2 of 0.5 /rad: 1 % more damping per 1.15 deg
         fit_names = _roll_decays(ws, names) or names
+        zeta0 = float((self.base.doc.get("damping") or {}).get("roll_linear_fraction_critical", 0.0) or 0.0)
 
         def make(x):
-            return self._doc({"roll_quadratic_N_m_s2_rad2": float(max(x[0] if np.ndim(x) else x, 0.0)) * scale})
+            # x = [B2 / scale, change of the linear roll damping fraction]: the linear part is fitted beside
+            # the quadratic one, so that a twin whose potential or linear damping differs from the vessel's
+            # (another BEM code, another b_cr) does not push its difference into B2
+            x = np.atleast_1d(np.asarray(x, float))
+            doc = self._doc({"roll_quadratic_N_m_s2_rad2": float(max(x[0], 0.0)) * scale})
+            if x.size > 1 and x[1] != 0.0:
+                doc.setdefault("damping", {})["roll_linear_fraction_critical"] = max(zeta0 + float(x[1]), 0.0)
+            return doc
         x0 = None if b2_0 is None else b2_0 / scale
-        x = self._minimise_E(make, fit_names, 0.0, max(20.0, 4 * (x0 or 0.0)), x0, xatol=0.01)
-        sd = float(_gn_std(ws, make, [max(x, 0.05)], [0.05], fit_names, self.channels)[0])
+        hi = max(20.0, 4 * (x0 or 0.0))
+        x = self._minimise_E(lambda v: make([v, 0.0]), fit_names, 0.0, hi, x0, xatol=0.01)
+        d = 0.0
+        if len(fit_names) >= 2:  # two heels separate the linear from the quadratic part
+            for _ in range(2):
+                d = self._minimise_E(lambda v: make([x, v]), fit_names, -min(zeta0, 0.02) - 1e-4, 0.02, d,
+                                     xatol=2e-5)
+                x = self._minimise_E(lambda v: make([v, d]), fit_names, 0.0, hi, x, xatol=0.01)
+            sd_all = _gn_std(ws, make, [max(x, 0.05), d], [0.05, 2e-4], fit_names, self.channels)
+            sd, d_sd = float(sd_all[0]), float(sd_all[1])
+        else:
+            sd = float(_gn_std(ws, make, [max(x, 0.05)], [0.05], fit_names, self.channels)[0])
+            d_sd = math.nan
         b2, b2_sd = x * scale, sd * scale
         notes = [] if b2_0 is None else [f"decay estimate before the fit: B2 = {b2_0:.3g} N m s^2/rad^2"]
-        return _Fit({"roll_quadratic_N_m_s2_rad2": b2}, {"roll_quadratic_N_m_s2_rad2": b2_sd}, make(x),
+        if len(fit_names) >= 2:
+            notes.append(f"linear roll damping fitted beside it: fraction of critical {zeta0:.4f} -> {zeta0 + d:.4f}")
+        return _Fit({"roll_quadratic_N_m_s2_rad2": b2, "roll_linear_fraction_change": d},
+                    {"roll_quadratic_N_m_s2_rad2": b2_sd, "roll_linear_fraction_change": d_sd}, make([x, d]),
                     b2 / b2_sd if b2_sd > 0 else math.nan, notes)
 
 
@@ -838,8 +862,11 @@ class _Mooring(_Hypothesis):
 
 
 class _LeverArm(_Hypothesis):
-    """One IMU's position: the specific force is affine in the position, so the offset is linear
-    least squares: f_rec - f_twin(r) = A(t) dr, A's columns from the twin at r + e_k."""
+    """One IMU's position.  With other IMUs in the trials, from the data alone
+    (:func:`vtwin.imu_geometry.relative_position_rows`: the specific-force difference to every other IMU is
+    the relative acceleration of the positions, from the gyros), so that the twin's own motion errors do not
+    leak in; with one IMU only, against the twin: the specific force is affine in the position,
+    f_rec - f_twin(r) = A(t) dr, A's columns from the twin at r + e_k.  Linear least squares either way."""
 
     effect = "sensor_lever_arm"
 
@@ -850,13 +877,27 @@ class _LeverArm(_Hypothesis):
     def channels(self, c):
         return c.startswith(self.point + "/acc_")
 
-    def fit(self, names):
+    def _data_rows(self, names):
+        from .imu_geometry import relative_position_rows
+
+        rows, rhs, groups = [], [], []
+        for i_trial, n in enumerate(names):
+            got = relative_position_rows(self.ws.trials[n], self.point, self.base.model.vessel.points,
+                                         max_samples=self.ws.opts.max_residual_samples)
+            if got is not None:
+                rows.append(got[0])
+                rhs.append(got[1])
+                groups.append(np.full(got[1].size, i_trial))
+        return rows, rhs, groups
+
+    def _twin_rows(self, names):
+        from .timedomain import point_kinematics
+
         ws, v = self.ws, self.base
         r0 = np.asarray(v.model.vessel.points[self.point], float)
         rows, rhs, groups = [], [], []
         for i_trial, n in enumerate(names):
             run = ws.run(v, n)
-            from .timedomain import point_kinematics
             for ax in range(3):
                 c = f"{self.point}/acc_{'xyz'[ax]}"
                 ch = ws.chan[n].get(c)
@@ -877,6 +918,14 @@ class _LeverArm(_Hypothesis):
                 rows.append(A / ch["sd"])
                 rhs.append(y / ch["sd"])
                 groups.append(np.full(y.size, i_trial))
+        return rows, rhs, groups
+
+    def fit(self, names):
+        rows, rhs, groups = self._data_rows(names)
+        source = "the specific-force differences to the other IMUs (data only)"
+        if not rows:
+            rows, rhs, groups = self._twin_rows(names)
+            source = "the twin's specific force (no other IMU to compare with)"
         if not rows:
             return None
         A, y, groups = np.vstack(rows), np.concatenate(rhs), np.concatenate(groups)
@@ -905,9 +954,12 @@ class _LeverArm(_Hypothesis):
             return dr, cov, r1
         try:
             # an axis the motions do not excite (moving the point along it changes no reading: x in a
-            # beam sea of a sway-heave-roll twin) is not resolved at all: left out before the inversion
+            # beam sea of a sway-heave-roll twin) is not resolved at all: left out before the inversion.
+            # Measured rates make such a column gyro noise, not zero (x under pure roll: 2.7 % of the
+            # strongest column with 1.5e-4 rad/s gyro noise at 10 Hz, tests/test_imu_geometry.py; with a
+            # pitch motion 72 %): below 10 % of the strongest it is taken as unexcited
             norms = np.linalg.norm(A, axis=0)
-            cols = [k for k in range(3) if norms[k] > 1e-6 * max(float(norms.max()), 1e-300)]
+            cols = [k for k in range(3) if norms[k] > 0.1 * max(float(norms.max()), 1e-300)]
             dr, cov, _ = solve(cols)
             sd_full = np.sqrt(np.clip(np.diag(cov), 0, None))
             sd_full[[k for k in range(3) if k not in cols]] = math.inf
@@ -923,7 +975,8 @@ class _LeverArm(_Hypothesis):
         z = float(np.sqrt(dr[cols] @ np.linalg.solve(cov[np.ix_(cols, cols)], dr[cols]))) if cols else 0.0
         p = {"point": self.point, "offset_m": [float(x) for x in dr], "distance_m": float(np.linalg.norm(dr)),
              "axes_fitted": ["xyz"[k] for k in cols]}
-        notes = [f"rates of {self.point} are unaffected by its position (rigid body): they check the CoG motion"]
+        notes = [f"from {source}",
+                 f"rates of {self.point} are unaffected by its position (rigid body): they check the CoG motion"]
         unres = [("xyz"[k], float(sd_full[k])) for k in range(3) if k not in cols]
         if unres:
             notes.append("not resolved by these trials, left as the vessel file has it: "
@@ -1245,6 +1298,14 @@ def _reasons(held: dict, fits: list, opts: DiagnoseOptions) -> list:
     if held["score"] < opts.min_score:
         reasons.append(f"removes {100 * held['score']:.1f} % of the held-out misfit of its channels "
                        f"(< {100 * opts.min_score:.0f} %)")
+    fs = held.get("fold_scores") or []
+    if fs and min(fs) <= 0.0:
+        # cross-validation: an effect the data hold improves every held-out fold; one that worsens a fold
+        # fits something particular to the trials it was fitted on (a control of the bilge80 hull kept a
+        # mooring factor of 0.24 with fold scores +0.52 and -0.07; every kept true effect on both
+        # generators had both folds above +0.04)
+        reasons.append("it does not improve every held-out fold (fold scores "
+                       + ", ".join(f"{100 * x:+.1f} %" for x in fs) + ")")
     z = [f.null_sigma for f in fits if math.isfinite(f.null_sigma)]
     if z and min(z) < opts.n_sigma:
         reasons.append(f"its parameter is {min(z):.1f} standard deviations from no change in a fold (< {opts.n_sigma:g})")
