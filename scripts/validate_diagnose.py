@@ -128,8 +128,9 @@ def main(argv=None) -> int:
         "",
         "Held-out score: the share of the twin's excess misfit (above the noise floor) on the channels the effect "
         "can change that the effect removes on trials it was not fitted to (two-fold cross-validation across "
-        "trials; `docs/diagnose.md`).  The uncertainties are the Gauss-Newton ones with an AR(1) correction, "
-        "floored by half the difference of the two folds' estimates; compare them with the recovered-minus-"
+        "trials; `docs/diagnose.md`).  The uncertainties are the larger of the Gauss-Newton ones with an "
+        "AR(1) correction and the leave-one-trial-out jackknife, floored by half the difference of the two folds' "
+        "estimates; compare them with the recovered-minus-"
         "concealed differences in the table: where the difference is several standard deviations the stated "
         "uncertainty is optimistic.",
         "",
