@@ -29,8 +29,8 @@ channels it can affect (a physical effect: all channels; a sensor effect: that s
 Selection rule (a hypothesis is kept when all hold):
 
 * cross-validated score ``s = 1 - E_after(held out) / E_before(held out) >= min_score`` (default
-  0.2: it removes at least a fifth of the held-out excess misfit of its channels), and it improves each
-  held-out fold (every fold's score > 0);
+  0.2: it removes at least a fifth of the held-out excess misfit of its channels), and each held-out
+  fold's own score is at least ``min_score / 2``;
 * its parameter differs from "no change" by more than ``n_sigma`` standard deviations (where it
   has one);
 * the held-out misfit over *all* channels does not grow;
@@ -1299,12 +1299,13 @@ def _reasons(held: dict, fits: list, opts: DiagnoseOptions) -> list:
         reasons.append(f"removes {100 * held['score']:.1f} % of the held-out misfit of its channels "
                        f"(< {100 * opts.min_score:.0f} %)")
     fs = held.get("fold_scores") or []
-    if fs and min(fs) <= 0.0:
-        # cross-validation: an effect the data hold improves every held-out fold; one that worsens a fold
-        # fits something particular to the trials it was fitted on (a control of the bilge80 hull kept a
-        # mooring factor of 0.24 with fold scores +0.52 and -0.07; every kept true effect on both
-        # generators had both folds above +0.04)
-        reasons.append("it does not improve every held-out fold (fold scores "
+    if fs and min(fs) < 0.5 * opts.min_score:
+        # cross-validation: an effect the data hold improves every held-out fold; one that leaves a fold as
+        # it was fits something particular to the trials it was fitted on.  Set on truthgen: false effects
+        # kept with fold scores (+0.52, -0.07) (a bilge80 control, mooring factor 0.24) and (+0.005, +0.35)
+        # (a mooring factor second to the concealed viscous damping, bilge80 basin); the true effects kept
+        # on either generator had every fold at +0.197 or more
+        reasons.append(f"it does not improve every held-out fold by {50 * opts.min_score:.0f} % (fold scores "
                        + ", ".join(f"{100 * x:+.1f} %" for x in fs) + ")")
     z = [f.null_sigma for f in fits if math.isfinite(f.null_sigma)]
     if z and min(z) < opts.n_sigma:
