@@ -1,6 +1,11 @@
 # Sourced by ./vtwin and ./run_tests: creates the project's virtual environment from the pinned
 # requirements on first use (or when requirements.lock changes) and sets the environment.
 # Nothing here needs root or anything outside the repository.
+if [ -z "${BASH_SOURCE:-}" ]; then
+  # sh/dash have no BASH_SOURCE: the root would come out as / and a venv would be made there
+  echo "vtwin: scripts/env.sh needs bash: run ./vtwin or ./run_tests, or 'source scripts/env.sh' from bash" >&2
+  return 2 2>/dev/null || exit 2
+fi
 VT_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VT_VENV="${VT_VENV:-$VT_ROOT/.venv}"
 VT_PY="${VT_PYTHON:-python3}"
