@@ -97,3 +97,34 @@ def test_a_truthgen_recording_reads_back_with_the_stated_conventions(tmp_path):
     wave = read_recording(tmp_path / "c" / "irregular_hs2")
     assert wave.trial["heading_convention"] == "coming_from" and wave.trial["heading_deg"] == 270.0
     assert 4 * np.std(wave.probes["wp_up"][2]) == pytest.approx(2.0, rel=0.15)
+
+
+def test_basin_records_at_model_scale_come_back_to_full_scale():
+    # truthgen's model-scale records (its own Froude conversion) read by the twin's conversion
+    # (vtwin.diagnose_report.froude_to_full_scale) give the full-scale values back: two independent
+    # implementations of the same similarity, so a wrong exponent in either fails here
+    from truthgen.campaign import _to_model_scale
+    from vtwin.diagnose_report import froude_to_full_scale
+    from vtwin.locate import TrialData
+
+    rng = np.random.default_rng(0)
+    t = np.arange(0.0, 60.0, 0.1)
+    pos, rpy = rng.normal(size=(t.size, 3)), rng.normal(size=(t.size, 3)) * 0.05
+    imu = {"imu": (t, rng.normal(size=(t.size, 3)), rng.normal(size=(t.size, 3)) * 0.02)}
+    probes = {"wp": (t, (0.0, -60.0), rng.normal(size=t.size))}
+    meta = {"kind": "regular", "trial": "r", "wave_amplitude_m": 0.2, "wave_period_s": 10.0,
+            "probe_positions_m": {"wp": [0.0, -60.0]}}
+    m_meta, (mt, mpos, mrpy), mimu, mprobes = _to_model_scale(40.0, meta, (t, pos, rpy), imu, probes)
+    assert m_meta["scale"] == "1:40" and m_meta["wave_period_s"] == pytest.approx(10.0 / math.sqrt(40.0))
+    pose6 = np.column_stack([mpos, mrpy])
+    tr = TrialData(kind="regular", t_s=mt, pose6=pose6, imu=mimu, probes=mprobes, heading_rad=None,
+                   initial_roll_rad=None, meta=m_meta)
+    full = froude_to_full_scale(tr, 40.0)
+    np.testing.assert_allclose(full.t_s, t, atol=1e-9)
+    np.testing.assert_allclose(full.pose6[:, :3], pos, atol=1e-12)
+    np.testing.assert_allclose(full.pose6[:, 3:], rpy, atol=1e-12)
+    np.testing.assert_allclose(full.imu["imu"][1], imu["imu"][1], atol=1e-12)  # specific force: unscaled
+    np.testing.assert_allclose(full.imu["imu"][2], imu["imu"][2], atol=1e-12)  # rates back to full scale
+    np.testing.assert_allclose(full.probes["wp"][2], probes["wp"][2], atol=1e-12)
+    np.testing.assert_allclose(full.probes["wp"][1], [0.0, -60.0], atol=1e-12)
+    assert full.meta["wave_period_s"] == pytest.approx(10.0) and full.meta["wave_amplitude_m"] == pytest.approx(0.2)

@@ -107,10 +107,10 @@ def froude_to_full_scale(tr: TrialData, lam: float) -> TrialData:
     probes = {p: (np.asarray(t, float) * ts, np.asarray(xy, float) * lam, np.asarray(e, float) * lam)
               for p, (t, xy, e) in tr.probes.items()}
     meta = dict(tr.meta, scale="full", froude_scaled_from=f"1:{lam:g}")
-    for k in ("hs_m",):
+    for k in ("hs_m", "wave_amplitude_m", "wave_height_m"):
         if meta.get(k) is not None:
             meta[k] = float(meta[k]) * lam
-    for k in ("tp_s", "duration_s"):
+    for k in ("tp_s", "duration_s", "wave_period_s"):
         if meta.get(k) is not None:
             meta[k] = float(meta[k]) * ts
     return replace(tr, t_s=np.asarray(tr.t_s, float) * ts, pose6=pose, imu=imu, probes=probes, meta=meta)
