@@ -58,3 +58,25 @@ def test_jackknife_needs_two_trials_that_can_be_left_out():
     r = np.random.default_rng(1).normal(size=100)
     g = np.repeat([0, 1], 50)
     assert np.isnan(_trial_jackknife_std(-x, r, g)[0])
+
+
+def test_replay_cache_drops_the_least_recently_used_variants_first():
+    # a Workspace whose replays would outgrow memory keeps the base's and the newest variants' runs
+    from types import SimpleNamespace
+
+    from vtwin.diagnose import DiagnoseOptions, Workspace
+
+    ws = object.__new__(Workspace)
+    ws.opts = DiagnoseOptions(max_replay_cache_bytes=3 * 8e6)
+    ws.base = SimpleNamespace(text="base")
+    ws._runs, ws._dyn = {}, {}
+    from collections import OrderedDict
+    ws._used = OrderedDict()
+    for text in ("base", "v1", "v2", "v3", "v4"):
+        ws._used[text] = None
+        run = SimpleNamespace(sim_x=np.zeros(1_000_000), _kin={})  # 8 MB each
+        ws._runs[(text, "trial")] = run
+        ws._dyn[(text + "-dyn", "trial")] = run
+    ws._evict("v4")
+    assert set(k[0] for k in ws._runs) == {"base", "v3", "v4"}  # 3 x 8 MB within the budget
+    assert all(k[0][:-4] in ("base", "v3", "v4") for k in ws._dyn)

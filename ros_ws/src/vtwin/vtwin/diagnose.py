@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -99,6 +100,11 @@ class DiagnoseOptions:
     # the twin against truthgen's capytaine-direct solve of box100 at 0.55 rad/s, 3.2 %; truthgen's own
     # panel convergence 2.5 -> 1.25 m, 5 %.
     added_mass_uncertainty: float = 0.03
+    # replays kept in memory: the least recently used variants' runs are dropped above this (they are
+    # replayed again if asked for).  Unbounded, a 7-trial campaign of 30-min trials at 20 Hz grew by
+    # ~350 MB per KG variant (runs with their point kinematics) and two diagnoses in parallel were killed
+    # for memory at 12 GB each on a 24 GB machine
+    max_replay_cache_bytes: float = 2.5e9
 
 
 def channel_group(channel: str) -> str:
@@ -178,6 +184,7 @@ class Workspace:
         self._lags: dict = {}
         self._stream_lags: dict = {}
         self._dyn: dict = {}
+        self._used: OrderedDict = OrderedDict()  # variant texts, least recently used first
         self.notes: list = []
         self.replays = 0
         self.base = self.variant(_with_resolved_hydro(doc, base_dir))
@@ -199,9 +206,47 @@ class Workspace:
             v = self._variants[text] = _Variant(doc, text, model, ds, td)
         return v
 
+    @staticmethod
+    def _run_bytes(r) -> int:
+        n = 0
+        for x in vars(r).values():
+            if isinstance(x, np.ndarray):
+                n += x.nbytes
+            elif isinstance(x, dict):
+                for y in x.values():
+                    if isinstance(y, np.ndarray):
+                        n += y.nbytes
+                    elif isinstance(y, dict):
+                        n += sum(z.nbytes for z in y.values() if isinstance(z, np.ndarray))
+        return n
+
+    def _evict(self, keep_text: str) -> None:
+        """Drop the runs of the least recently used variants (never the base's, nor ``keep_text``'s) while
+        the cached runs exceed ``max_replay_cache_bytes``."""
+        runs = {id(r): r for r in list(self._runs.values()) + list(self._dyn.values())}
+        total = sum(self._run_bytes(r) for r in runs.values())
+        for text in list(self._used):
+            if total <= self.opts.max_replay_cache_bytes:
+                break
+            if text in (self.base.text, keep_text):
+                continue
+            gone = [k for k in self._runs if k[0] == text]
+            dropped = {id(self._runs[k]) for k in gone}
+            for k in gone:
+                del self._runs[k]
+            for k in [k for k, r in self._dyn.items() if id(r) in dropped]:
+                del self._dyn[k]
+            still = {id(r) for r in list(self._runs.values()) + list(self._dyn.values())}
+            total -= sum(self._run_bytes(runs[i]) for i in dropped if i not in still)
+            del self._used[text]
+
     def run(self, v: _Variant, name: str):
         key = (v.text, name)
+        self._used[v.text] = None
+        self._used.move_to_end(v.text)
         r = self._runs.get(key)
+        if r is None:
+            self._evict(v.text)
         if r is None:  # a variant that changes only the sensors (positions, clocks) shares the motions
             dyn = {k: x for k, x in v.doc.items() if k not in ("points", "sensors")}
             dkey = (yaml.safe_dump(dyn, sort_keys=True), name)
