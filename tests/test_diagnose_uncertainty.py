@@ -80,3 +80,20 @@ def test_replay_cache_drops_the_least_recently_used_variants_first():
     ws._evict("v4")
     assert set(k[0] for k in ws._runs) == {"base", "v3", "v4"}  # 3 x 8 MB within the budget
     assert all(k[0][:-4] in ("base", "v3", "v4") for k in ws._dyn)
+
+
+def test_a_hypothesis_that_does_not_improve_every_fold_is_not_kept():
+    # the selection rule's fold condition: a total score above min_score is not enough when one fold
+    # gains less than min_score / 2 (the bilge80 control that kept a mooring factor: +52 % and -7 %)
+    from types import SimpleNamespace
+
+    from vtwin.diagnose import DiagnoseOptions, _reasons
+
+    opts = DiagnoseOptions()
+    held = {"score": 0.4, "fold_scores": [0.52, -0.07], "all_channels_excess_before": 1.0,
+            "all_channels_excess_after": 0.8, "mean_nrmse_before": 0.5, "mean_noise_floor": 0.01}
+    fit = SimpleNamespace(null_sigma=5.0)
+    reasons = _reasons(held, [fit, fit], opts)
+    assert len(reasons) == 1 and "every held-out fold" in reasons[0], reasons
+    held["fold_scores"] = [0.52, 0.197]  # the weakest fold of a true effect on the truthgen page
+    assert _reasons(held, [fit, fit], opts) == []
