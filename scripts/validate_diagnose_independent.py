@@ -83,6 +83,13 @@ def _score(truth, report):
     return out
 
 
+def _weakest_fold(report):
+    """The smallest held-out fold score of the first kept effect (the selection rule asks >= min_score / 2)."""
+    c = next((c for c in report["candidates"] if c.get("kept")), None)
+    fs = (c or {}).get("held_out", {}).get("fold_scores") or []
+    return min(fs) if fs else None
+
+
 def _also_kept(report) -> list:
     """Effects kept after the first, as 'label (parameter = value)'."""
     kept = [c for c in report["candidates"] if c.get("kept")][1:]
@@ -164,6 +171,7 @@ def main(argv=None) -> int:
                      "white_noise": truth.get("white_noise"), "elapsed_s": el,
                      "residual": (rep.get("fit", {}).get("residual") or {}),
                      "roll_period_s": truth.get("roll_natural_period_s"), "also_kept": _also_kept(rep),
+                     "weakest_fold": _weakest_fold(rep),
                      **_score(truth, rep)})
         print(json.dumps(rows[-1], default=str), flush=True)
     write_page(a.page, rows)
@@ -223,8 +231,8 @@ def write_page(path: Path, rows: list) -> None:
                          f"{r['param']:.4f} | {r['sd']:.4f} |")
     lines += ["", "## Every case", "",
               "| case | rate Hz | white noise | first selected | right | concealed | recovered +- sd | within 10 % "
-              "| within 1 sd | also kept | explained (residual test) | s |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| within 1 sd | weakest fold | also kept | explained (residual test) | s |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def f(v):
         if v is None:
@@ -236,7 +244,7 @@ def write_page(path: Path, rows: list) -> None:
         return str(v)
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['case']} | | | {r['error']} | | | | | | | | |")
+            lines.append(f"| {r['case']} | | | {r['error']} | | | | | | | | | |")
             continue
         res = r.get("residual") or {}
         expl = "-" if not res else ("yes" if res.get("explained") else
@@ -244,6 +252,7 @@ def write_page(path: Path, rows: list) -> None:
         rec = "-" if r.get("param") is None else f"{f(r['param'])} +- {f(r.get('sd'))}"
         lines.append(f"| {r['case']} | {r['rate_hz']:g} | {r['white_noise']} | {r['first']} | {r['right']} | "
                      f"{f(r['concealed'])} | {rec} | {f(r['param_ok'])} | {f(r.get('within_1sd'))} | "
+                     f"{f(r.get('weakest_fold'))} | "
                      f"{'; '.join(r.get('also_kept') or []) or '-'} | {expl} | "
                      f"{r['elapsed_s']} |")
     path.write_text("\n".join(lines) + "\n")
