@@ -56,6 +56,7 @@ from vtwin.errors import RecordingError
 from vtwin.waves import HEADING_CONVENTIONS
 
 from vessel_sim import topics as T
+from vessel_sim.mcap_fast import messages_by_topic
 
 __all__ = [
     "SCHEMA", "TRIAL_KINDS", "HEADING_CONVENTIONS", "RecordingWarning", "RecordingWriter", "Recording",
@@ -226,29 +227,48 @@ def _byte_order(data, topic: str) -> str:
     return "<" if data[1] == 1 else ">"
 
 
-def _decode_stamped(datas: list, n_f64: int, topic: str):
+def _decode_matrix(raw: np.ndarray, n_f64: int, topic: str):
+    """The one-array-operation decoding of n messages of equal size as an ``(n, size)`` uint8 matrix:
+    (stamps ns, frame id, float64 payload), or None unless every message has the same byte order
+    (little-endian), encapsulation and frame id."""
+    n, size = raw.shape
+    if n == 0 or size < 16:
+        return None
+    first = raw[0].tobytes()
+    if _byte_order(first, topic) != "<":
+        return None
+    slen = int(np.frombuffer(first[12:16], "<u4")[0])
+    off = _f64_offset(max(slen - 1, 0))
+    if not (slen >= 1 and off + 8 * n_f64 <= size and np.all(raw[:, :4] == raw[0, :4])
+            and np.all(raw[:, 12:16 + slen] == raw[0, 12:16 + slen])):
+        return None
+    sec = raw[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
+    nsec = raw[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
+    vals = raw[:, off:off + 8 * n_f64].copy().view("<f8").astype(float)
+    frame = first[16:16 + slen - 1].decode("utf-8", errors="replace")
+    return sec * _NS + nsec, frame, vals
+
+
+def _decode_stamped(datas, n_f64: int, topic: str):
     """Decode n stamped fixed-layout messages: stamps (ns), frame ids, float64 payload ``(n, n_f64)``.
 
-    Fast path (one array operation): every message has the same size, frame id and byte order,
-    as written by this module or by one ROS publisher. Otherwise each message is parsed alone.
+    ``datas``: a list of messages, or an ``(n, size)`` uint8 matrix of messages of one size.  Fast path
+    (one array operation): every message has the same size, frame id and byte order, as written by
+    this module or by one ROS publisher. Otherwise each message is parsed alone.
     """
+    if isinstance(datas, np.ndarray):
+        got = _decode_matrix(datas, n_f64, topic)
+        if got is not None:
+            return got[0], [got[1]] * len(got[0]), got[2]
+        datas = [r.tobytes() for r in datas]
     n = len(datas)
     if n == 0:
         return np.zeros(0, np.int64), [], np.zeros((0, n_f64))
     size = len(datas[0])
-    first = datas[0]
-    order = _byte_order(first, topic)
-    if order == "<" and size >= 16 and all(len(d) == size for d in datas):
-        raw = np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(n, size)
-        slen = int(np.frombuffer(bytes(first[12:16]), "<u4")[0])
-        off = _f64_offset(max(slen - 1, 0))
-        if (slen >= 1 and off + 8 * n_f64 <= size and np.all(raw[:, :4] == raw[0, :4])
-                and np.all(raw[:, 12:16 + slen] == raw[0, 12:16 + slen])):
-            sec = raw[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
-            nsec = raw[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
-            vals = raw[:, off:off + 8 * n_f64].copy().view("<f8").astype(float)
-            frame = bytes(first[16:16 + slen - 1]).decode("utf-8", errors="replace")
-            return sec * _NS + nsec, [frame] * n, vals
+    if size >= 16 and all(len(d) == size for d in datas):
+        got = _decode_matrix(np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(n, size), n_f64, topic)
+        if got is not None:
+            return got[0], [got[1]] * n, got[2]
     stamps = np.empty(n, np.int64)
     vals = np.empty((n, n_f64))
     frames = []
@@ -815,8 +835,14 @@ class _Stream:
         if len(self.raw) >= _BATCH:
             self.flush()
 
+    def add_all(self, datas):
+        """Every message of the topic at once (a list, or an ``(n, size)`` uint8 matrix)."""
+        self.flush()
+        self.raw = datas
+        self.flush()
+
     def flush(self):
-        if self.raw:
+        if len(self.raw):
             s, fr, v = _decode_stamped(self.raw, self.n_f64, self.topic)
             self.raw = []
             self.stamps.append(s)
@@ -884,14 +910,24 @@ def read_recording(path, *, topics=None) -> Recording:
         strings = {T.DESCRIPTION: None, T.TRIAL: None}
         extra_strings = {T.DESCRIPTION: 0, T.TRIAL: 0}
         try:
-            for conn, _, data in reader.messages(connections=conns):
-                s = streams.get(conn.topic)
-                if s is not None:
-                    s.add(data)
-                elif strings[conn.topic] is None:
-                    strings[conn.topic] = _unpack_string(data, conn.topic)
-                else:
-                    extra_strings[conn.topic] += 1
+            fast = messages_by_topic(reader, sorted(wanted))
+            if fast is not None:  # the same messages in the same order, gathered per topic at once
+                for topic, datas in fast.items():
+                    if topic in streams:
+                        streams[topic].add_all(datas)
+                    elif len(datas):
+                        first = datas[0].tobytes() if isinstance(datas, np.ndarray) else datas[0]
+                        strings[topic] = _unpack_string(first, topic)
+                        extra_strings[topic] += len(datas) - 1
+            else:
+                for conn, _, data in reader.messages(connections=conns):
+                    s = streams.get(conn.topic)
+                    if s is not None:
+                        s.add(data)
+                    elif strings[conn.topic] is None:
+                        strings[conn.topic] = _unpack_string(data, conn.topic)
+                    else:
+                        extra_strings[conn.topic] += 1
             decoded = {t: s.result() for t, s in streams.items()}
         except RecordingError:
             raise
@@ -904,6 +940,9 @@ def read_recording(path, *, topics=None) -> Recording:
     notes = []
     if custom.get("complete") == "false":
         notes.append("the recording was interrupted (custom_data complete: false); it ends early")
+    if strings[T.TRIAL] is None:
+        raise RecordingError(f"{path}: /trial has no readable message (its chunk is damaged or empty); "
+                             "the recording cannot be interpreted without it")
     try:
         trial = json.loads(strings[T.TRIAL])
     except ValueError as exc:
