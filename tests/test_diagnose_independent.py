@@ -77,3 +77,26 @@ def test_held_then_released_decays_diagnose_as_when_trimmed_at_release(tmp_path)
     # +- 0.072 m)
     for c, k in zip(cands, kg):
         assert abs(k - 0.6) < max(0.06, c.uncertainty["kg_offset_m"]), (k, c.uncertainty)
+
+
+def test_hypotheses_in_forked_workers_give_the_serial_result(tmp_path):
+    """DiagnoseOptions.jobs: the hypotheses of a round evaluated in two forked processes give the serial
+    loop's diagnosis, every candidate (score, parameters, uncertainty, held-out detail) and note alike."""
+    import json
+    import multiprocessing
+
+    from vtwin.diagnose import DiagnoseOptions, diagnose
+    from vtwin.diagnose_report import prepare_trials
+
+    case, _ = _campaign(tmp_path, "roll_inertia_error", seed=4)
+    trials, doc = _load(case)
+    trials, _, _ = prepare_trials(trials)
+    assert "fork" in multiprocessing.get_all_start_methods()  # else jobs=2 runs the serial loop too
+    d = {j: diagnose(doc, trials, options=DiagnoseOptions(max_effects=2, jobs=j)) for j in (1, 2)}
+
+    def cands(x):
+        return [json.dumps(c.to_json(), sort_keys=True, default=str) for c in x.candidates]
+    assert len(d[1].candidates) >= 8  # every hypothesis of the library was tried
+    assert cands(d[1]) == cands(d[2])
+    assert d[1].selected_effects == d[2].selected_effects and d[1].explanation == d[2].explanation
+    assert d[1].notes == d[2].notes and d[1].fit_after == d[2].fit_after

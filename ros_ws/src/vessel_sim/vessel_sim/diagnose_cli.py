@@ -105,6 +105,8 @@ def main(argv=None) -> int:
     p.add_argument("--effects", default=None,
                    help="comma-separated effect ids to consider (default: the whole library)")
     p.add_argument("--max-effects", type=int, default=2, help="at most this many effects added (default 2)")
+    p.add_argument("--jobs", type=int, default=0,
+                   help="hypotheses evaluated side by side in this many processes (default 0: one per core)")
     p.add_argument("--min-score", type=float, default=0.2,
                    help="share of the held-out misfit an effect must remove to be kept (default 0.2)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -144,7 +146,9 @@ def _run(a, say) -> int:
         bad = [e for e in effects if e not in EFFECT_IDS]
         if bad:
             raise DiagnoseInputError(f"--effects: unknown {bad}; use {', '.join(EFFECT_IDS)}")
-    opts = DiagnoseOptions(max_effects=a.max_effects, min_score=a.min_score, effects=effects)
+    if a.jobs < 0:
+        raise DiagnoseInputError(f"--jobs must be 0 (one per core) or more, got {a.jobs}")
+    opts = DiagnoseOptions(max_effects=a.max_effects, min_score=a.min_score, effects=effects, jobs=a.jobs)
     diag = diagnose(doc, trials, base_dir=base_dir, options=opts, progress=say)
     diag.weak[:0] = weak
     sindy = None

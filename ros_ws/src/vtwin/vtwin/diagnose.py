@@ -52,6 +52,7 @@ beside them.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
@@ -105,6 +106,9 @@ class DiagnoseOptions:
     # ~350 MB per KG variant (runs with their point kinematics) and two diagnoses in parallel were killed
     # for memory at 12 GB each on a 24 GB machine
     max_replay_cache_bytes: float = 2.5e9
+    # hypotheses of a round evaluated side by side in this many forked processes (0: one per core; 1: in
+    # this process).  Each worker keeps its own replay cache of at most max_replay_cache_bytes
+    jobs: int = 0
 
 
 def channel_group(channel: str) -> str:
@@ -1452,7 +1456,7 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
     round1 = {}
     for rnd in range(1, opts.max_effects + 1):
         hyps = _hypotheses(ws, current, opts.effects)
-        round_c = []
+        round_c, todo = [], []
         for h in hyps:
             label = getattr(h, "label", h.effect)
             if label in excluded:
@@ -1465,11 +1469,15 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
                 continue
             if rnd > 1 and round1.get(label, 0.0) < opts.min_round1_score:
                 continue  # explained nothing before the first effect was added: not tried again
+            todo.append((h, label))
+
+        def one(item, rnd=rnd, current=current):
+            h, label = item
             ts = time.perf_counter()
             fits, held, fnotes = _evaluate(ws, h, folds, current)
-            notes += [f"{label}: {n}" for n in fnotes]
+            fnotes = [f"{label}: {n}" for n in fnotes]
             if not fits:
-                continue
+                return None, fnotes, None
             reasons = _reasons(held, fits, opts)
             fit = fits[0]
             if not reasons:  # kept: final parameters from all trials
@@ -1483,11 +1491,17 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
             c = Candidate(h.effect, float(held["score"]), _signature_evidence(h.effect, lr, fit, label),
                           fit.params, fit.uncertainty, label=label, held_out=held, doc=fit.doc, round=rnd,
                           eligible=not reasons, reasons=reasons)
+            return c, fnotes, (f"round {rnd}: {label}: score {c.score:+.3f}{'' if c.eligible else ' (not kept)'} "
+                               f"({time.perf_counter() - ts:.1f} s)")
+
+        for c, fnotes, line in _map_hypotheses(one, todo, ws, opts.jobs):
+            notes += fnotes
+            if c is None:
+                continue
             if rnd == 1:
-                round1[label] = c.score
+                round1[c.label] = c.score
             round_c.append(c)
-            say(f"round {rnd}: {label}: score {c.score:+.3f}{'' if c.eligible else ' (not kept)'} "
-                f"({time.perf_counter() - ts:.1f} s)")
+            say(line)
         _exclusive(round_c)
         round_c.sort(key=lambda c: (c.eligible, c.score), reverse=True)
         candidates += round_c
@@ -1521,6 +1535,43 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
     notes += ws.notes
     return Diagnosis(lr.mismatches, candidates, selected, expl, fit_before, fit_after, detail, current.doc, lr,
                      runs_before, runs_after, notes, weak, timings, database=base.ds, folds=folds)
+
+
+_FORKED = None  # (function, items, workspace) of the hypotheses a forked worker evaluates
+
+
+def _forked_one(i: int):
+    fn, items, ws = _FORKED
+    r0, n0 = ws.replays, len(ws.notes)
+    out = fn(items[i])
+    return out, ws.replays - r0, ws.notes[n0:]
+
+
+def _map_hypotheses(fn, items: list, ws, jobs: int) -> list:
+    """``[fn(item) for item in items]``, in order; with ``jobs`` > 1 (0: every core) in forked processes
+    that inherit the workspace with its replays so far (each hypothesis is fitted and scored on its own,
+    so the results are those of the serial loop; ``tests/test_diagnose.py`` compares the two).  The
+    workers' replay counts and workspace notes are added to the parent's."""
+    global _FORKED
+    import multiprocessing as mp
+
+    n = len(items)
+    jobs = (os.cpu_count() or 1) if jobs == 0 else int(jobs)
+    jobs = min(jobs, n)
+    if jobs <= 1 or "fork" not in mp.get_all_start_methods():
+        return [fn(x) for x in items]
+    _FORKED = (fn, items, ws)
+    try:
+        with mp.get_context("fork").Pool(jobs) as pool:
+            res = pool.map(_forked_one, range(n), chunksize=1)
+    finally:
+        _FORKED = None
+    out = []
+    for r, replays, ws_notes in res:
+        ws.replays += replays
+        ws.notes += [x for x in ws_notes if x not in ws.notes]
+        out.append(r)
+    return out
 
 
 def _exclusive(cands: list) -> None:
