@@ -27,7 +27,7 @@ from pathlib import Path
 
 import yaml
 
-from vtwin.diagnose import diagnose
+from vtwin.diagnose import DiagnoseOptions, diagnose
 from vtwin.diagnose_report import prepare_trials
 from vtwin.locate import replay_twin, trial_from_recording
 from vtwin.model import build_model, load_database
@@ -45,6 +45,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--hours", type=float, default=3.0)
     ap.add_argument("--save", action="store_true")
+    ap.add_argument("--progress", action="store_true", help="print the diagnosis' steps as they end")
+    ap.add_argument("--jobs", type=int, default=1, help="DiagnoseOptions.jobs (default 1, the CLI's)")
     a = ap.parse_args(argv)
     case = default_cases()["wtiv_gm_error"]
     case = replace(case, campaign=replace(CAMPAIGNS["wtiv"], wave_duration_s=3600.0 * a.hours))
@@ -65,9 +67,10 @@ def main(argv=None) -> int:
         replay_twin(m, ds, tr)
     t_base = time.perf_counter() - t0
     t0 = time.perf_counter()
-    d = diagnose(yaml.safe_load(v.text), trials, base_dir=v.path.parent)
+    d = diagnose(yaml.safe_load(v.text), trials, base_dir=v.path.parent, options=DiagnoseOptions(jobs=a.jobs),
+                 progress=(lambda line: print(f"  {time.perf_counter() - t0:6.1f} s  {line}", flush=True)) if a.progress else None)
     t_diag = time.perf_counter() - t0
-    out = {"machine": machine(), "hours_per_wave_trial": a.hours, "trials": [t.name for t in trials],
+    out = {"machine": machine(), "jobs": a.jobs, "hours_per_wave_trial": a.hours, "trials": [t.name for t in trials],
            "samples": int(sum(t.t_s.size for t in trials)), "generate_s": t_gen, "read_and_prepare_s": t_read,
            "baseline_one_replay_of_every_trial_s": t_base, "diagnose_s": t_diag, "ratio_diagnose_to_baseline":
            t_diag / t_base, "read_plus_diagnose_s": t_read + t_diag, "selected": d.selected_effects,
@@ -78,7 +81,8 @@ def main(argv=None) -> int:
         f"machine: {out['machine']}",
         f"read + prepare recordings: {t_read:.1f} s",
         f"baseline (one twin replay of every trial): {t_base:.1f} s",
-        f"diagnosis: {t_diag:.1f} s = {t_diag / t_base:.1f} x baseline ({d.timings.get('replays')} replays); "
+        f"diagnosis ({a.jobs} worker{'s' * (a.jobs != 1)}): {t_diag:.1f} s = {t_diag / t_base:.1f} x baseline "
+        f"({d.timings.get('replays')} replays); "
         f"selected {d.selected_effects}",
         f"read + diagnosis: {t_read + t_diag:.1f} s (target 120 s)",
     ])

@@ -80,8 +80,9 @@ def test_held_then_released_decays_diagnose_as_when_trimmed_at_release(tmp_path)
 
 
 def test_hypotheses_in_forked_workers_give_the_serial_result(tmp_path):
-    """DiagnoseOptions.jobs: the hypotheses of a round evaluated in two forked processes give the serial
-    loop's diagnosis, every candidate (score, parameters, uncertainty, held-out detail) and note alike."""
+    """DiagnoseOptions.jobs: the trials of locate and the hypotheses of a round evaluated in two forked
+    processes give the serial loop's diagnosis: every mismatch, candidate (score, parameters,
+    uncertainty, held-out detail) and note alike."""
     import json
     import multiprocessing
 
@@ -100,3 +101,15 @@ def test_hypotheses_in_forked_workers_give_the_serial_result(tmp_path):
     assert cands(d[1]) == cands(d[2])
     assert d[1].selected_effects == d[2].selected_effects and d[1].explanation == d[2].explanation
     assert d[1].notes == d[2].notes and d[1].fit_after == d[2].fit_after
+    assert repr(d[1].mismatches) == repr(d[2].mismatches)  # locate's trials compared in workers too (repr: NaN)
+
+    # a failing fold decides: the other fold's fit is skipped, the verdict is the full evaluation's
+    full = diagnose(doc, trials, options=DiagnoseOptions(max_effects=2, stop_at_failing_fold=False))
+    assert full.selected_effects == d[1].selected_effects
+    kept = {c.label: c.parameters for c in full.candidates if c.eligible}
+    assert kept == {c.label: c.parameters for c in d[1].candidates if c.eligible}
+    stopped = [c for c in d[1].candidates if c.held_out.get("folds_scored", 2) < c.held_out.get("folds", 2)]
+    assert stopped  # the case this is for occurs here (measured: nonlinear_restoring, and two in round 2)
+    for c in stopped:
+        assert not c.eligible and c.held_out["fold_scores"][0] < 0.5 * DiagnoseOptions().min_score
+        assert not c.effect.startswith("sensor_") and "not fitted: one failing fold decides" in " ".join(c.reasons)

@@ -52,7 +52,6 @@ beside them.
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
@@ -66,6 +65,7 @@ from .effects import EFFECT_IDS, LIBRARY, EffectError, apply_effect
 from .errors import VtwinError
 from .locate import LocateResult, TrialData, _wave_band, _wave_probe, locate, recorded_channels, replay_twin
 from .model import build_model, derived_database
+from .parallel import fork_map, resolve_jobs
 from .timedomain import TimeDomainTwin
 from .vessel import parse_vessel
 
@@ -106,9 +106,15 @@ class DiagnoseOptions:
     # ~350 MB per KG variant (runs with their point kinematics) and two diagnoses in parallel were killed
     # for memory at 12 GB each on a 24 GB machine
     max_replay_cache_bytes: float = 2.5e9
-    # hypotheses of a round evaluated side by side in this many forked processes (0: one per core; 1: in
-    # this process).  Each worker keeps its own replay cache of at most max_replay_cache_bytes
-    jobs: int = 0
+    # trials of locate and hypotheses of a round evaluated side by side in this many forked processes (0:
+    # one per core; 1: in this process).  Each worker keeps its own replay cache of at most
+    # max_replay_cache_bytes.  Default 1: on this project's 2-vCPU machine (SMT siblings) two workers gave
+    # no gain (benchmarks/diagnose.py: 104 s against 100 s serial) for twice the memory
+    jobs: int = 1
+    # a hypothesis whose first held-out fold scores below min_score / 2 is not fitted on the others: the
+    # selection rule needs every fold at that level, so they cannot change the verdict (its score is then
+    # that fold's).  It halves the cost of the hypotheses that fail (benchmarks/diagnose.py: 140 -> 100 s)
+    stop_at_failing_fold: bool = True
 
 
 def channel_group(channel: str) -> str:
@@ -1293,12 +1299,17 @@ def _folds(trials: list) -> list[tuple[list, list]]:
     return [(a, b), (b, a)]
 
 
-def _evaluate(ws: Workspace, hyp, folds, base: _Variant) -> tuple[list, dict, list]:
-    """Cross-validated score of a hypothesis: fitted on one fold, scored on the other."""
+def _evaluate(ws: Workspace, hyp, folds, base: _Variant, *, stop_below: float | None = None) -> tuple[list, dict, list]:
+    """Cross-validated score of a hypothesis: fitted on one fold, scored on the other.  With
+    ``stop_below``, a fold scoring below it ends the evaluation (the selection rule needs every fold
+    at min_score / 2 or more, so the other folds cannot change the verdict); ``held["folds_scored"]``
+    then counts the folds scored and the score is theirs."""
     notes, fits = [], []
     before_h = after_h = after_all_h = before_all_h = 0.0
     fold_scores = []
     for train, test in folds:
+        if stop_below is not None and fold_scores and fold_scores[-1] < stop_below:
+            break
         try:
             f = hyp.fit(train)
         except (VtwinError, EffectError) as e:
@@ -1317,7 +1328,8 @@ def _evaluate(ws: Workspace, hyp, folds, base: _Variant) -> tuple[list, dict, li
         fits.append(f)
     score = 1 - after_h / before_h if before_h > 0 else 0.0
     _, mean_e, mean_f, n = _excess(ws.errors(base, [n for _, t in folds for n in t], bands=True), hyp.channels)
-    held = {"score": score, "fold_scores": fold_scores, "fold_parameters": [f.params for f in fits],
+    held = {"score": score, "fold_scores": fold_scores, "folds_scored": len(fold_scores), "folds": len(folds),
+            "fold_parameters": [f.params for f in fits],
             "excess_before": before_h, "excess_after": after_h, "all_channels_excess_before": before_all_h,
             "all_channels_excess_after": after_all_h, "channels": n, "mean_nrmse_before": mean_e,
             "mean_noise_floor": mean_f}
@@ -1354,8 +1366,11 @@ def _reasons(held: dict, fits: list, opts: DiagnoseOptions) -> list:
         # kept with fold scores (+0.52, -0.07) (a bilge80 control, mooring factor 0.24) and (+0.005, +0.35)
         # (a mooring factor second to the concealed viscous damping, bilge80 basin); the true effects kept
         # on either generator had every fold at +0.197 or more
+        rest = held.get("folds", len(fs)) - len(fs)
         reasons.append(f"it does not improve every held-out fold by {50 * opts.min_score:.0f} % (fold scores "
-                       + ", ".join(f"{100 * x:+.1f} %" for x in fs) + ")")
+                       + ", ".join(f"{100 * x:+.1f} %" for x in fs)
+                       + (f"; {rest} more fold{'s' * (rest > 1)} not fitted: one failing fold decides" if rest > 0
+                          else "") + ")")
     z = [f.null_sigma for f in fits if math.isfinite(f.null_sigma)]
     if z and min(z) < opts.n_sigma:
         reasons.append(f"its parameter is {min(z):.1f} standard deviations from no change in a fold (< {opts.n_sigma:g})")
@@ -1401,7 +1416,7 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
     ws = Workspace(doc, trials, base_dir=base_dir, options=opts)
     base = ws.base
     # 1. locate
-    lr = locate(base.model, base.ds, trials, n_sigma=opts.n_sigma, skip_s=opts.skip_s)
+    lr = locate(base.model, base.ds, trials, n_sigma=opts.n_sigma, skip_s=opts.skip_s, jobs=opts.jobs)
     usable = [tr for tr in trials if tr.name in lr.runs]
     for tr in usable:
         ws._runs[(base.text, tr.name)] = lr.runs[tr.name]
@@ -1474,7 +1489,9 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
         def one(item, rnd=rnd, current=current):
             h, label = item
             ts = time.perf_counter()
-            fits, held, fnotes = _evaluate(ws, h, folds, current)
+            # a failing fold decides (sensor hypotheses excepted: _exclusive compares their full scores)
+            stop = 0.5 * opts.min_score if opts.stop_at_failing_fold and not h.effect.startswith("sensor_") else None
+            fits, held, fnotes = _evaluate(ws, h, folds, current, stop_below=stop)
             fnotes = [f"{label}: {n}" for n in fnotes]
             if not fits:
                 return None, fnotes, None
@@ -1537,35 +1554,20 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
                      runs_before, runs_after, notes, weak, timings, database=base.ds, folds=folds)
 
 
-_FORKED = None  # (function, items, workspace) of the hypotheses a forked worker evaluates
-
-
-def _forked_one(i: int):
-    fn, items, ws = _FORKED
-    r0, n0 = ws.replays, len(ws.notes)
-    out = fn(items[i])
-    return out, ws.replays - r0, ws.notes[n0:]
-
-
 def _map_hypotheses(fn, items: list, ws, jobs: int) -> list:
-    """``[fn(item) for item in items]``, in order; with ``jobs`` > 1 (0: every core) in forked processes
-    that inherit the workspace with its replays so far (each hypothesis is fitted and scored on its own,
-    so the results are those of the serial loop; ``tests/test_diagnose.py`` compares the two).  The
-    workers' replay counts and workspace notes are added to the parent's."""
-    global _FORKED
-    import multiprocessing as mp
-
-    n = len(items)
-    jobs = (os.cpu_count() or 1) if jobs == 0 else int(jobs)
-    jobs = min(jobs, n)
-    if jobs <= 1 or "fork" not in mp.get_all_start_methods():
-        return [fn(x) for x in items]
-    _FORKED = (fn, items, ws)
-    try:
-        with mp.get_context("fork").Pool(jobs) as pool:
-            res = pool.map(_forked_one, range(n), chunksize=1)
-    finally:
-        _FORKED = None
+    """``[fn(item) for item in items]``, in order, in ``jobs`` forked workers (:func:`vtwin.parallel.fork_map`)
+    that inherit the workspace with its replays so far; each hypothesis is fitted and scored on its own,
+    so the results are those of the serial loop.  The workers' replay counts and workspace notes are
+    added to the parent's.  The hypotheses that replay the dynamics go first (the sensor ones only
+    re-read the motions), so that the workers end together."""
+    def one(item):
+        r0, n0 = ws.replays, len(ws.notes)
+        out = fn(item)
+        return out, ws.replays - r0, ws.notes[n0:]
+    heavy = [i for i, (h, _) in enumerate(items) if not h.effect.startswith("sensor_")]
+    res = fork_map(one, items, jobs, first=heavy)
+    if resolve_jobs(jobs, len(items)) <= 1:
+        return [r for r, _, _ in res]  # already counted in this process
     out = []
     for r, replays, ws_notes in res:
         ws.replays += replays

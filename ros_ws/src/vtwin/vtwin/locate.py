@@ -48,6 +48,7 @@ import numpy as np
 
 from . import DOF_NAMES
 from .errors import VtwinError
+from .parallel import fork_map
 from .sysid import (amplitude_dependence, compare_transfer, decay_comparison, default_nperseg, nrmse,
                     rayleigh_tail, time_lag, transfer_function)
 from .timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, rotation_matrices
@@ -549,9 +550,121 @@ def _bands(model, ds, df):
     return out
 
 
+def _locate_trial(tr, model, ds, td, run, *, n_sigma, max_lag_s, nrmse_margin, min_lag_s, min_correlation, skip_s,
+                  nperseg, replay_options):
+    """The mismatches of one trial (:func:`locate`'s per-trial part): (mismatches, notes, the run or None
+    when the twin could not replay it, roll gain entries (wave rms, gain ratio, std), the roll band)."""
+    out, notes, roll_gain, roll_band = [], [], [], None
+    try:
+        run = run or replay_twin(model, ds, tr, twin=td, **replay_options)
+    except VtwinError as e:
+        notes.append(f"{tr.name}: not replayed: {e}")
+        return out, notes, None, roll_gain, roll_band
+    chans = recorded_channels(tr)
+    regime = _regime(tr, run.eta_origin)
+    twin_ch = {c: run.channel(c, t) for c, (t, _) in chans.items()}
+    for c, (t, y) in chans.items():
+        ok = np.isfinite(y)
+        if ok.sum() < 16 or not ok.all():
+            notes.append(f"{tr.name}/{c}: {int((~ok).sum())} NaN samples: left out")
+            continue
+        dt = float(np.median(np.diff(t)))
+        full = (0.0, math.pi / dt)
+        m = np.ones_like(t, bool)
+        if tr.kind != "decay":
+            s = skip_s if skip_s is not None else min(0.2 * (t[-1] - t[0]), 120.0)
+            m = t >= t[0] + s
+        yr, yt = y[m] - y[m].mean(), twin_ch[c][m] - twin_ch[c][m].mean()
+        sd = float(np.std(yr))
+        if sd == 0.0:
+            continue
+        floor = _noise_floor(yr) / sd
+        v = nrmse(yr, yt)
+        out.append(Mismatch(c, full, regime, "nrmse", v, floor, v > floor + nrmse_margin, tr.name))
+        if np.std(yt) > 0:
+            try:
+                lag = time_lag(t[m], yt, yr, max_lag_s=min(max_lag_s, 0.45 * (t[m][-1] - t[m][0])))
+            except VtwinError as e:
+                notes.append(f"{tr.name}/{c}: no lag: {e}")
+            else:
+                if lag.correlation >= min_correlation:
+                    unc = lag.phase_lag_std_s if math.isfinite(lag.phase_lag_std_s) else lag.resolution_s
+                    unc = max(unc, 0.05 * lag.resolution_s)
+                    thr = min_lag_s if min_lag_s is not None else 0.25 * dt
+                    sig = abs(lag.lag_s) > max(n_sigma * unc, thr)
+                    out.append(Mismatch(c, full, regime, "lag_s", lag.lag_s, unc, bool(sig), tr.name))
+    if tr.kind == "decay":
+        dof = str(tr.meta.get("dof", "roll"))
+        if dof in chans:
+            t, y = chans[dof]
+            i = DOF_NAMES.index(dof)
+            try:
+                dc = decay_comparison(t, y, run.pose6[:, i], n_sigma=n_sigma)
+            except VtwinError as e:
+                notes.append(f"{tr.name}: no decay comparison: {e}")
+            else:
+                wr = 2 * math.pi / dc.recorded.period_s if hasattr(dc.recorded, "period_s") else math.nan
+                wt = 2 * math.pi / dc.twin.period_s if hasattr(dc.twin, "period_s") else math.nan
+                band = (float(np.nanmin([wr, wt])), float(np.nanmax([wr, wt]))) if np.isfinite([wr, wt]).any() \
+                    else (math.nan, math.nan)
+                out += [Mismatch(dof, band, regime, "period_ratio", dc.period_ratio, dc.period_ratio_uncertainty,
+                                 dc.period_significant, tr.name),
+                        Mismatch(dof, band, regime, "damping_diff", dc.damping_difference,
+                                 dc.damping_difference_uncertainty, dc.damping_significant, tr.name),
+                        Mismatch(dof, band, regime, "amplitude_trend", dc.amplitude_slope_recorded,
+                                 dc.amplitude_slope_recorded_uncertainty, dc.amplitude_dependence_missing,
+                                 tr.name)]
+        else:
+            notes.append(f"{tr.name}: decay of {dof} without a pose: no period/damping comparison")
+        return out, notes, run, roll_gain, roll_band
+    # wave trial: transfer functions per wave elevation at the origin, same estimator on both
+    t = tr.t_s
+    eta = run.eta_origin
+    nps = nperseg or default_nperseg(t.size)
+    df = 2 * math.pi / (nps * float(np.median(np.diff(t))))
+    bands = _bands(model, ds, df)
+    roll_band = bands.get("roll", roll_band)
+    for c, (tc, y) in chans.items():
+        if not np.isfinite(y).all() or tc.size != t.size:
+            continue
+        try:
+            er = transfer_function(t, eta, y, nperseg=nps)
+            et = transfer_function(t, eta, twin_ch[c], nperseg=nps)
+            cmp = compare_transfer(er, et, bands_rad_s=list(bands.values()), n_sigma=n_sigma)
+        except VtwinError as e:
+            notes.append(f"{tr.name}/{c}: no transfer function: {e}")
+            continue
+        for bname, bm in zip(bands, cmp):
+            if bm.n_bins == 0:
+                continue
+            out.append(Mismatch(c, bm.band_rad_s, regime, "gain_ratio", bm.gain_ratio, bm.gain_ratio_uncertainty,
+                                bm.significant, tr.name))
+            out.append(Mismatch(c, bm.band_rad_s, regime, "phase_diff_rad", bm.phase_diff_rad,
+                                bm.phase_diff_uncertainty_rad, bm.phase_significant, tr.name))
+            if c == "roll" and bname == "roll" and math.isfinite(bm.gain_ratio) and bm.gain_ratio > 0:
+                roll_gain.append((float(np.std(eta)), bm.gain_ratio, max(bm.gain_ratio_uncertainty, 1e-12)))
+    if "roll" in chans:
+        # 99 surrogates resolve p to 0.01; beyond an hour of 20 Hz record 39 (p to 0.025, still a 5 % test)
+        # keep the cost of a 3 h trial to seconds
+        n_sur = 99 if t.size <= 72000 else 39
+        try:
+            rt_r = rayleigh_tail(t, chans["roll"][1], n_surrogates=n_sur)
+            # the twin's tail matters only when the recording's departs from Rayleigh
+            rt_t = rayleigh_tail(t, run.pose6[:, 3], n_surrogates=n_sur) if rt_r.significant else None
+        except VtwinError as e:
+            notes.append(f"{tr.name}/roll: no tail test: {e}")
+        else:
+            k = int(np.argmax(rt_r.quantiles))
+            unc = rt_r.ratio_std[k] if rt_r.ratio_std else math.nan
+            sig = bool(rt_r.significant and not rt_t.significant) if rt_t is not None else False
+            out.append(Mismatch("roll", (0.0, math.pi / float(np.median(np.diff(t)))), regime, "tail",
+                                rt_r.tail_shape, unc, sig, tr.name))
+    return out, notes, run, roll_gain, roll_band
+
+
 def locate(model, ds, trials: list, *, n_sigma: float = 2.0, max_lag_s: float = 2.0, nrmse_margin: float = 0.25,
            min_lag_s: float | None = None, min_correlation: float = 0.7, skip_s: float | None = None,
-           nperseg: int | None = None, runs: dict | None = None, **replay_options) -> LocateResult:
+           nperseg: int | None = None, runs: dict | None = None, jobs: int = 1, **replay_options) -> LocateResult:
     """The mismatch map: every metric of the module docstring for every trial and channel.
 
     Parameters
@@ -575,6 +688,8 @@ def locate(model, ds, trials: list, *, n_sigma: float = 2.0, max_lag_s: float = 
         Welch segment length of the transfer functions (default :func:`vtwin.sysid.default_nperseg`).
     runs : dict, optional
         Precomputed :class:`TwinRun` per trial name.
+    jobs : int
+        Trials compared side by side in this many forked processes (0: one per core; default 1: here).
     **replay_options
         Passed to :func:`replay_twin`.
 
@@ -587,112 +702,26 @@ def locate(model, ds, trials: list, *, n_sigma: float = 2.0, max_lag_s: float = 
     out, notes = [], []
     roll_gain = []  # (wave rms, gain ratio, std) per wave trial
     roll_band = None
-    for tr in trials:
+    if any(tr.name not in runs for tr in trials):
         try:
-            run = runs.get(tr.name) or replay_twin(model, ds, tr, twin=td, **replay_options)
-        except VtwinError as e:
-            notes.append(f"{tr.name}: not replayed: {e}")
-            continue
-        runs[tr.name] = run
-        chans = recorded_channels(tr)
-        regime = _regime(tr, run.eta_origin)
-        twin_ch = {c: run.channel(c, t) for c, (t, _) in chans.items()}
-        for c, (t, y) in chans.items():
-            ok = np.isfinite(y)
-            if ok.sum() < 16 or not ok.all():
-                notes.append(f"{tr.name}/{c}: {int((~ok).sum())} NaN samples: left out")
-                continue
-            dt = float(np.median(np.diff(t)))
-            full = (0.0, math.pi / dt)
-            m = np.ones_like(t, bool)
-            if tr.kind != "decay":
-                s = skip_s if skip_s is not None else min(0.2 * (t[-1] - t[0]), 120.0)
-                m = t >= t[0] + s
-            yr, yt = y[m] - y[m].mean(), twin_ch[c][m] - twin_ch[c][m].mean()
-            sd = float(np.std(yr))
-            if sd == 0.0:
-                continue
-            floor = _noise_floor(yr) / sd
-            v = nrmse(yr, yt)
-            out.append(Mismatch(c, full, regime, "nrmse", v, floor, v > floor + nrmse_margin, tr.name))
-            if np.std(yt) > 0:
-                try:
-                    lag = time_lag(t[m], yt, yr, max_lag_s=min(max_lag_s, 0.45 * (t[m][-1] - t[m][0])))
-                except VtwinError as e:
-                    notes.append(f"{tr.name}/{c}: no lag: {e}")
-                else:
-                    if lag.correlation >= min_correlation:
-                        unc = lag.phase_lag_std_s if math.isfinite(lag.phase_lag_std_s) else lag.resolution_s
-                        unc = max(unc, 0.05 * lag.resolution_s)
-                        thr = min_lag_s if min_lag_s is not None else 0.25 * dt
-                        sig = abs(lag.lag_s) > max(n_sigma * unc, thr)
-                        out.append(Mismatch(c, full, regime, "lag_s", lag.lag_s, unc, bool(sig), tr.name))
-        if tr.kind == "decay":
-            dof = str(tr.meta.get("dof", "roll"))
-            if dof in chans:
-                t, y = chans[dof]
-                i = DOF_NAMES.index(dof)
-                try:
-                    dc = decay_comparison(t, y, run.pose6[:, i], n_sigma=n_sigma)
-                except VtwinError as e:
-                    notes.append(f"{tr.name}: no decay comparison: {e}")
-                else:
-                    wr = 2 * math.pi / dc.recorded.period_s if hasattr(dc.recorded, "period_s") else math.nan
-                    wt = 2 * math.pi / dc.twin.period_s if hasattr(dc.twin, "period_s") else math.nan
-                    band = (float(np.nanmin([wr, wt])), float(np.nanmax([wr, wt]))) if np.isfinite([wr, wt]).any() \
-                        else (math.nan, math.nan)
-                    out += [Mismatch(dof, band, regime, "period_ratio", dc.period_ratio, dc.period_ratio_uncertainty,
-                                     dc.period_significant, tr.name),
-                            Mismatch(dof, band, regime, "damping_diff", dc.damping_difference,
-                                     dc.damping_difference_uncertainty, dc.damping_significant, tr.name),
-                            Mismatch(dof, band, regime, "amplitude_trend", dc.amplitude_slope_recorded,
-                                     dc.amplitude_slope_recorded_uncertainty, dc.amplitude_dependence_missing,
-                                     tr.name)]
-            else:
-                notes.append(f"{tr.name}: decay of {dof} without a pose: no period/damping comparison")
-            continue
-        # wave trial: transfer functions per wave elevation at the origin, same estimator on both
-        t = tr.t_s
-        eta = run.eta_origin
-        nps = nperseg or default_nperseg(t.size)
-        df = 2 * math.pi / (nps * float(np.median(np.diff(t))))
-        bands = _bands(model, ds, df)
-        roll_band = bands.get("roll", roll_band)
-        for c, (tc, y) in chans.items():
-            if not np.isfinite(y).all() or tc.size != t.size:
-                continue
-            try:
-                er = transfer_function(t, eta, y, nperseg=nps)
-                et = transfer_function(t, eta, twin_ch[c], nperseg=nps)
-                cmp = compare_transfer(er, et, bands_rad_s=list(bands.values()), n_sigma=n_sigma)
-            except VtwinError as e:
-                notes.append(f"{tr.name}/{c}: no transfer function: {e}")
-                continue
-            for bname, bm in zip(bands, cmp):
-                if bm.n_bins == 0:
-                    continue
-                out.append(Mismatch(c, bm.band_rad_s, regime, "gain_ratio", bm.gain_ratio, bm.gain_ratio_uncertainty,
-                                    bm.significant, tr.name))
-                out.append(Mismatch(c, bm.band_rad_s, regime, "phase_diff_rad", bm.phase_diff_rad,
-                                    bm.phase_diff_uncertainty_rad, bm.phase_significant, tr.name))
-                if c == "roll" and bname == "roll" and math.isfinite(bm.gain_ratio) and bm.gain_ratio > 0:
-                    roll_gain.append((float(np.std(eta)), bm.gain_ratio, max(bm.gain_ratio_uncertainty, 1e-12)))
-        if "roll" in chans:
-            # 99 surrogates resolve p to 0.01; beyond an hour of 20 Hz record 39 (p to 0.025, still a 5 % test)
-            # keep the cost of a 3 h trial to seconds
-            n_sur = 99 if t.size <= 72000 else 39
-            try:
-                rt_r = rayleigh_tail(t, chans["roll"][1], n_surrogates=n_sur)
-                # the twin's tail matters only when the recording's departs from Rayleigh
-                rt_t = rayleigh_tail(t, run.pose6[:, 3], n_surrogates=n_sur) if rt_r.significant else None
-            except VtwinError as e:
-                notes.append(f"{tr.name}/roll: no tail test: {e}")
-            else:
-                k = int(np.argmax(rt_r.quantiles))
-                unc = rt_r.ratio_std[k] if rt_r.ratio_std else math.nan
-                sig = bool(rt_r.significant and not rt_t.significant) if rt_t is not None else False
-                out.append(Mismatch("roll", (0.0, math.pi / float(np.median(np.diff(t)))), regime, "tail",
-                                    rt_r.tail_shape, unc, sig, tr.name))
+            td.radiation  # fitted once here, not in each worker
+        except VtwinError:
+            pass  # each trial's replay says so
+    kw = dict(n_sigma=n_sigma, max_lag_s=max_lag_s, nrmse_margin=nrmse_margin, min_lag_s=min_lag_s,
+              min_correlation=min_correlation, skip_s=skip_s, nperseg=nperseg, replay_options=replay_options)
+
+    def one(tr):
+        r = _locate_trial(tr, model, ds, td, runs.get(tr.name), **kw)
+        if r[2] is not None and r[2].model is model:
+            r = (r[0], r[1], replace(r[2], model=None), *r[3:])  # the parent's model goes back in below
+        return r
+    for tr, (o, nt, run, rg, rb) in zip(trials, fork_map(one, trials, jobs)):
+        out += o
+        notes += nt
+        roll_gain += rg
+        roll_band = rb if rb is not None else roll_band
+        if run is not None:
+            runs[tr.name] = run if run.model is not None else replace(run, model=model)
     if len(roll_gain) >= 2 and len({g[0] for g in roll_gain}) >= 2:
         try:
             at = amplitude_dependence(roll_gain, n_sigma=n_sigma)
