@@ -4,6 +4,7 @@
     python scripts/validate_diagnose.py                 # bags/concealed -> bags/diagnosed, docs page
     python scripts/validate_diagnose.py --jobs 2        # two cases at a time
     python scripts/validate_diagnose.py --reuse         # rewrite the page from existing reports
+    python scripts/validate_diagnose.py --seeds 0 1 2   # sensor-noise seeds: bags/concealed[_s<seed>]
 
 The campaigns are made by scripts/make_concealed_bags.py if missing.  The diagnosis gets the
 recording directory and the twin's name only; this script (the examiner) then reads the truth file
@@ -16,7 +17,6 @@ import argparse
 import json
 import subprocess
 import sys
-import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -54,35 +54,45 @@ def _param_row(effect, truth, cand):
     return "(none)", "-", "-"
 
 
+def _dirs(a, seed: int) -> tuple[Path, Path]:
+    """(campaign directory, report directory) of a seed: seed 0 the defaults, others ``<name>_s<seed>``."""
+    if seed == 0:
+        return a.bags, a.out
+    return a.bags.with_name(f"{a.bags.name}_s{seed}"), a.out.with_name(f"{a.out.name}_s{seed}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bags", type=Path, default=ROOT / "bags" / "concealed")
     ap.add_argument("--out", type=Path, default=ROOT / "bags" / "diagnosed")
     ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "validation_diagnose.md")
     ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0],
+                    help="seeds of the sensor noise and biases (make_concealed_bags.py --seed); default 0")
     ap.add_argument("--reuse", action="store_true", help="use existing reports in --out")
     a = ap.parse_args(argv)
-    if not a.bags.exists() or not any(a.bags.glob("*.truth.json")):
-        subprocess.run([sys.executable, str(ROOT / "scripts" / "make_concealed_bags.py"), "--out", str(a.bags)],
-                       check=True)
-    cases = sorted(p.with_name(p.name[:-len(".truth.json")]) for p in a.bags.glob("*.truth.json"))
-    walls = {}
+    cases = []  # (seed, case dir, report dir)
+    for seed in a.seeds:
+        bags, out = _dirs(a, seed)
+        if not bags.exists() or not any(bags.glob("*.truth.json")):
+            subprocess.run([sys.executable, str(ROOT / "scripts" / "make_concealed_bags.py"), "--out", str(bags),
+                            "--seed", str(seed)], check=True)
+        cases += [(seed, p.with_name(p.name[:-len(".truth.json")]), out) for p in sorted(bags.glob("*.truth.json"))]
 
-    def run(case_dir: Path):
-        out = a.out / case_dir.name
+    def run(item):
+        seed, case_dir, out_dir = item
+        out = out_dir / case_dir.name
         if a.reuse and (out / "report.json").exists():
             return
         vessel = case_dir.name.rsplit("_", 1)[0]
-        t0 = time.perf_counter()
         subprocess.run([str(ROOT / "vtwin"), "diagnose", "--twin", vessel, "--recorded", str(case_dir), "--out",
-                        str(out), "--quiet"], check=True)
-        walls[case_dir.name] = time.perf_counter() - t0
+                        str(out), "--quiet", "--no-rrd"], check=True)
     with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:
         list(ex.map(run, cases))
     rows = []
-    for case_dir in cases:
+    for seed, case_dir, out_dir in cases:
         truth = json.loads(case_dir.with_name(case_dir.name + ".truth.json").read_text())
-        rep = json.loads((a.out / case_dir.name / "report.json").read_text())
+        rep = json.loads((out_dir / case_dir.name / "report.json").read_text())
         eff = truth["effect"]
         r1 = [c for c in rep["candidates"] if c["round"] == 1]
         kept = [c for c in r1 if c["kept"]]
@@ -95,13 +105,15 @@ def main(argv=None) -> int:
         sb = rep.get("baseline_sindy") or {}
         sindy = (f"{sb.get('implied_effect', '-')} ({', '.join(f'{k} {v:.3f}' for k, v in (sb.get('nrmse_test') or {}).items() if v is not None)})"
                  if "implied_effect" in sb else f"failed: {sb.get('error', '-')}")
-        rows.append({"case": truth.get("case", case_dir.name), "dir": case_dir.name, "concealed": eff,
+        rows.append({"case": truth.get("case", case_dir.name), "dir": case_dir.name, "seed": seed, "concealed": eff,
                      "selected": ", ".join(rep["selected_effects"]) or "none",
-                     "first": kept[0]["label"] if kept else "none", "rank": rank,
+                     "first": kept[0]["effect"] if kept else "none", "rank": rank,
                      "score": cand["score"] if cand else None, "param": pname, "conc": conc, "rec": rec,
                      "roll": roll, "sindy": sindy, "time": rep.get("timings_s", {}).get("total")})
     ok = sum(1 for r in rows if (r["selected"].split(", ")[0] == r["concealed"])
              or (r["concealed"] == "none" and r["selected"] == "none"))
+    effs = sorted({r["concealed"] for r in rows})
+    firsts = sorted({r["first"] for r in rows})
     lines = [
         "# Validation: `vtwin diagnose` on concealed-effect campaigns",
         "",
@@ -111,18 +123,31 @@ def main(argv=None) -> int:
         "recording directory and the twin's name; the truth files were read afterwards by the script.  Do not "
         "edit by hand.",
         "",
-        f"**{ok} of {len(rows)} cases**: the concealed effect is the first effect selected (control: nothing "
-        "selected).",
+        f"**{ok} of {len(rows)} cases** (sensor-noise seeds {', '.join(str(x) for x in a.seeds)}): the concealed "
+        "effect is the first effect selected (control: nothing selected).",
         "",
-        "| case | concealed | selected | rank of the concealed effect (round 1) | held-out score | parameter | "
+        "## Confusion matrix (first selected effect, all seeds)",
+        "",
+        "| concealed \\ first selected | " + " | ".join(firsts) + " | right |",
+        "|---|" + "---|" * (len(firsts) + 1),
+        *[f"| {e} | " + " | ".join(str(sum(1 for r in rows if r["concealed"] == e and r["first"] == f)) for f in firsts)
+          + f" | {sum(1 for r in rows if r['concealed'] == e and r['first'] == e)}"
+          f"/{sum(1 for r in rows if r['concealed'] == e)} |" for e in effs],
+        "",
+        f"Control: {sum(1 for r in rows if r['concealed'] == 'none' and r['first'] != 'none')} of "
+        f"{sum(1 for r in rows if r['concealed'] == 'none')} selected an effect.",
+        "",
+        "## Every case",
+        "",
+        "| case | seed | concealed | selected | rank of the concealed effect (round 1) | held-out score | parameter | "
         "concealed value | recovered (+- sd) | roll nrmse before -> after | PySINDy baseline: implies (test roll "
         "nrmse) | diagnosis wall time s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         sc = f"{r['score']:.3f}" if r["score"] is not None else "-"
         tm = f"{r['time']:.0f}" if r["time"] else "-"
-        lines.append(f"| {r['case']} (`{r['dir']}`) | {r['concealed']} | {r['selected']} | {r['rank'] or '-'} | {sc} "
+        lines.append(f"| {r['case']} (`{r['dir']}`) | {r['seed']} | {r['concealed']} | {r['selected']} | {r['rank'] or '-'} | {sc} "
                      f"| {r['param']} | {r['conc']} | {r['rec']} | {r['roll']} | {r['sindy']} | {tm} |")
     lines += [
         "",
