@@ -3,7 +3,7 @@
 
     python scripts/validate_diagnose.py                 # bags/concealed -> bags/diagnosed, docs page
     python scripts/validate_diagnose.py --jobs 2        # two cases at a time
-    python scripts/validate_diagnose.py --reuse         # rewrite the page from existing reports
+    python scripts/validate_diagnose.py --reuse         # rewrite the page from existing reports (no runs)
     python scripts/validate_diagnose.py --seeds 0 1 2   # sensor-noise seeds: bags/concealed[_s<seed>]
 
 The campaigns are made by scripts/make_concealed_bags.py if missing.  The diagnosis gets the
@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0],
                     help="seeds of the sensor noise and biases (make_concealed_bags.py --seed); default 0")
-    ap.add_argument("--reuse", action="store_true", help="use existing reports in --out")
+    ap.add_argument("--reuse", action="store_true", help="write the page from the reports in --out, run nothing")
     a = ap.parse_args(argv)
     cases = []  # (seed, case dir, report dir)
     for seed in a.seeds:
@@ -82,15 +82,18 @@ def main(argv=None) -> int:
     def run(item):
         seed, case_dir, out_dir = item
         out = out_dir / case_dir.name
-        if a.reuse and (out / "report.json").exists():
+        if a.reuse:
             return
         vessel = case_dir.name.rsplit("_", 1)[0]
         subprocess.run([str(ROOT / "vtwin"), "diagnose", "--twin", vessel, "--recorded", str(case_dir), "--out",
                         str(out), "--quiet", "--no-rrd"], check=True)
     with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:
         list(ex.map(run, cases))
-    rows = []
+    rows, missing = [], []
     for seed, case_dir, out_dir in cases:
+        if not (out_dir / case_dir.name / "report.json").exists():  # --reuse of a cut-short run
+            missing.append(f"{case_dir.name} (seed {seed})")
+            continue
         truth = json.loads(case_dir.with_name(case_dir.name + ".truth.json").read_text())
         rep = json.loads((out_dir / case_dir.name / "report.json").read_text())
         eff = truth["effect"]
@@ -126,6 +129,8 @@ def main(argv=None) -> int:
         f"**{ok} of {len(rows)} cases** (sensor-noise seeds {', '.join(str(x) for x in a.seeds)}): the concealed "
         "effect is the first effect selected (control: nothing selected).",
         "",
+        *([f"Not diagnosed (the run was cut short; `--reuse` wrote the page from the reports there were): "
+           f"{', '.join(missing)}.", ""] if missing else []),
         "## Confusion matrix (first selected effect, all seeds)",
         "",
         "| concealed \\ first selected | " + " | ".join(firsts) + " | right |",
