@@ -119,7 +119,7 @@ def messages_by_topic(reader, topics) -> dict | None:
 
     wanted = {cid: c.topic for cid, c in st.channels.items() if c.topic in set(topics)}
     scan, gather = _kern()
-    parts = {t: [] for t in topics}  # topic -> [(log times, chunk offset, sizes, starts, buffer)]
+    parts = {t: [] for t in topics}  # topic -> [(log times, chunk offset, payloads)] per chunk
     ids = {t: np.array(sorted(c for c, tt in wanted.items() if tt == t), np.int64) for t in topics}
     with open(st.path, "rb") as f:
         for x in st.chunks:
