@@ -134,3 +134,22 @@ def test_a_damaged_chunk_is_an_error_on_both_paths(tmp_path, monkeypatch):
         m.setattr(R, "messages_by_topic", lambda *a, **k: None)
         with pytest.raises(R.RecordingError, match="/trial has no readable message"):
             R.read_recording(tmp_path / "c")
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_the_recorder_nodes_own_writer(tmp_path, monkeypatch, compression):
+    """vessel_sim.bag.BagWriter (what the recorder node writes: its own chunking, message indexes and
+    summary, a topic appearing mid-recording), each chunk compression it offers."""
+    from test_bag import _write_schema_bag
+
+    _write_schema_bag(tmp_path / "b", n=5000, compression=compression, chunk_size_bytes=64 * 1024)
+    _check(tmp_path / "b", monkeypatch)
+
+
+def test_a_split_recording_takes_the_rosbags_path(tmp_path, monkeypatch):
+    """Several storage files: the fast path declines (rosbags chains the files) and the result is the same."""
+    from test_bag import _write_schema_bag
+
+    _write_schema_bag(tmp_path / "s", n=5000, max_file_duration_s=60.0)
+    assert len(list((tmp_path / "s").glob("*.mcap"))) >= 2
+    _check(tmp_path / "s", monkeypatch, fast_path_taken=False)
