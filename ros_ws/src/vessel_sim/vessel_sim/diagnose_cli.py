@@ -107,7 +107,7 @@ def main(argv=None) -> int:
     p.add_argument("--max-effects", type=int, default=2, help="at most this many effects added (default 2)")
     p.add_argument("--jobs", type=int, default=1,
                    help="trials and hypotheses evaluated side by side in this many processes (0: one per core; "
-                        "default 1: on 2 SMT vCPUs two gave no gain)")
+                        "default 1)")
     p.add_argument("--min-score", type=float, default=0.2,
                    help="share of the held-out misfit an effect must remove to be kept (default 0.2)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")

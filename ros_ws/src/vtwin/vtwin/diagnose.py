@@ -108,12 +108,12 @@ class DiagnoseOptions:
     max_replay_cache_bytes: float = 2.5e9
     # trials of locate and hypotheses of a round evaluated side by side in this many forked processes (0:
     # one per core; 1: in this process).  Each worker keeps its own replay cache of at most
-    # max_replay_cache_bytes.  Default 1: on this project's 2-vCPU machine (SMT siblings) two workers gave
-    # no gain (benchmarks/diagnose.py: 104 s against 100 s serial) for twice the memory
+    # max_replay_cache_bytes.  Default 1: on this project's 2-vCPU machine two workers gave no gain for
+    # twice the memory (compare ``benchmarks/diagnose.py --jobs 1`` and ``--jobs 2``)
     jobs: int = 1
     # a hypothesis whose first held-out fold scores below min_score / 2 is not fitted on the others: the
     # selection rule needs every fold at that level, so they cannot change the verdict (its score is then
-    # that fold's).  It halves the cost of the hypotheses that fail (benchmarks/diagnose.py: 140 -> 100 s)
+    # that fold's).  It halves the cost of the hypotheses that fail (``benchmarks/diagnose.py``)
     stop_at_failing_fold: bool = True
 
 
