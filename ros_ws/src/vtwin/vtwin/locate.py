@@ -48,7 +48,7 @@ import numpy as np
 
 from . import DOF_NAMES
 from .errors import VtwinError
-from .parallel import fork_map
+from .parallel import fork_map, resolve_jobs
 from .sysid import (amplitude_dependence, compare_transfer, decay_comparison, default_nperseg, nrmse,
                     rayleigh_tail, time_lag, transfer_function)
 from .timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, rotation_matrices
@@ -710,9 +710,11 @@ def locate(model, ds, trials: list, *, n_sigma: float = 2.0, max_lag_s: float = 
     kw = dict(n_sigma=n_sigma, max_lag_s=max_lag_s, nrmse_margin=nrmse_margin, min_lag_s=min_lag_s,
               min_correlation=min_correlation, skip_s=skip_s, nperseg=nperseg, replay_options=replay_options)
 
+    forked = resolve_jobs(jobs, len(trials)) > 1
+
     def one(tr):
         r = _locate_trial(tr, model, ds, td, runs.get(tr.name), **kw)
-        if r[2] is not None and r[2].model is model:
+        if forked and r[2] is not None and r[2].model is model:
             r = (r[0], r[1], replace(r[2], model=None), *r[3:])  # the parent's model goes back in below
         return r
     for tr, (o, nt, run, rg, rb) in zip(trials, fork_map(one, trials, jobs)):
