@@ -5,6 +5,8 @@
     python scripts/validate_diagnose.py --jobs 2        # two cases at a time
     python scripts/validate_diagnose.py --reuse         # rewrite the page from existing reports (no runs)
     python scripts/validate_diagnose.py --seeds 0 1 2   # sensor-noise seeds: bags/concealed[_s<seed>]
+    python scripts/validate_diagnose.py --seeds 0 1 2 --only 1:dual_draft_6efdcee9 2:all
+                                                        # run these (seed:case), reuse the others' reports
 
 The campaigns are made by scripts/make_concealed_bags.py if missing.  The diagnosis gets the
 recording directory and the twin's name only; this script (the examiner) then reads the truth file
@@ -70,7 +72,12 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0],
                     help="seeds of the sensor noise and biases (make_concealed_bags.py --seed); default 0")
     ap.add_argument("--reuse", action="store_true", help="write the page from the reports in --out, run nothing")
+    ap.add_argument("--only", nargs="+", default=None, metavar="SEED:CASE",
+                    help="run only these cases (CASE 'all': every case of that seed); the others' reports are reused")
     a = ap.parse_args(argv)
+    only = None if a.only is None else {tuple(x.split(":", 1)) for x in a.only}
+    if only is not None and any(len(x) != 2 for x in only):
+        ap.error("--only takes SEED:CASE items, e.g. 1:dual_draft_6efdcee9 or 2:all")
     cases = []  # (seed, case dir, report dir)
     for seed in a.seeds:
         bags, out = _dirs(a, seed)
@@ -82,7 +89,8 @@ def main(argv=None) -> int:
     def run(item):
         seed, case_dir, out_dir = item
         out = out_dir / case_dir.name
-        if a.reuse:
+        if a.reuse or (only is not None and (str(seed), case_dir.name) not in only
+                                  and (str(seed), "all") not in only):
             return
         vessel = case_dir.name.rsplit("_", 1)[0]
         subprocess.run([str(ROOT / "vtwin"), "diagnose", "--twin", vessel, "--recorded", str(case_dir), "--out",

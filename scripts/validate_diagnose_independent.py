@@ -6,15 +6,18 @@
     python scripts/validate_diagnose_independent.py --reuse             # rewrite the page from existing reports
     python scripts/validate_diagnose_independent.py --basin --hulls bilge80 --effects viscous_roll_damping none
                                                         # model-basin campaigns: regular waves, 1:40, 50 Hz
+    python scripts/validate_diagnose_independent.py --wave-duration-s 10800 --seeds 1 --effects none gm_error
+                                                        # 3-h wave trials (cases tagged _3h)
 
-Campaigns go to ``bags/independent/<hull>_<effect>_s<seed>_<rate>hz`` (made if missing), reports to
+Campaigns go to ``bags/independent/<hull>_<effect>_s<seed>_<rate>hz[_<hours>h]`` (made if missing), reports to
 ``bags/independent_diagnosed/``.  The diagnosis gets the recording directory only (the vessel file the
 recordings carry is the twin); this script, the examiner, then reads ``truth.json`` beside each campaign
 to score the answer.  Every figure on the page comes from the reports.
 
 Scoring: the concealed effect must be the first selected (``none`` and ``trial_time_offset``: nothing
 selected, and for the latter the clock-slip note on the right trial and stream); its main parameter
-within 10 % of the concealed value (lever arm: of its 3 m; time offset: of its 0.8 s).
+within 10 % of the concealed value (lever arm: of its 3 m; time offset: of its 0.8 s), or the report
+saying it is not resolved to 10 % and why (``resolution`` of the candidate).
 """
 
 from __future__ import annotations
@@ -59,7 +62,7 @@ def _score(truth, report):
     first = report["selected_effects"][0] if report["selected_effects"] else None
     first_label = next((c["label"] for c in report["candidates"] if c.get("kept")), None) if first else None
     out = {"first": first_label or "nothing", "right": False, "param": None, "concealed": _concealed(truth),
-           "param_ok": None}
+           "param_ok": None, "resolution": None}
     if label is None:
         out["right"] = first is None
         if e == "trial_time_offset":
@@ -80,7 +83,18 @@ def _score(truth, report):
         else:
             err, scale = abs(got - conc), abs(conc)
         out.update(param=got, sd=sd, param_ok=err <= 0.1 * scale, within_1sd=(sd is not None and err <= sd))
+        # what the report says of the parameter's resolution (vtwin.diagnose._resolution): a kept parameter
+        # whose sd exceeds 10 % of its value is stated "not resolved", with the source of its sd
+        res = (cand.get("resolution") or {}).get(key) if cand.get("kept") else None
+        if res is not None:
+            out["resolution"] = "resolved" if res["resolved"] else f"not resolved ({res['dominant_source']})"
     return out
+
+
+def _rivals(report) -> list:
+    """Round-1 effects kept beside the first but not selected (alternatives the rule let through), with score."""
+    r1 = [c for c in report["candidates"] if c.get("kept") and c.get("round", 1) == 1]
+    return [f"{c['label']} ({c['score']:.3f} vs {r1[0]['score']:.3f})" for c in r1[1:]]
 
 
 def _weakest_fold(report):
@@ -91,8 +105,8 @@ def _weakest_fold(report):
 
 
 def _also_kept(report) -> list:
-    """Effects kept after the first, as 'label (parameter = value)'."""
-    kept = [c for c in report["candidates"] if c.get("kept")][1:]
+    """Effects selected after the first (later rounds, on top of it), as 'label (parameter = value)'."""
+    kept = [c for c in report["candidates"] if c.get("kept") and c.get("round", 1) > 1]
     out = []
     for c in kept:
         par = {k: v for k, v in c["parameters"].items() if isinstance(v, (int, float)) and k != "total_offset_s"}
@@ -114,8 +128,10 @@ def imu_filter_delay_s(rate_hz: float, period_s: float) -> float:
     return float(-(ph[1] - ph[0]) / (w[1] - w[0]))
 
 
-def _case_dir(root, hull, effect, seed, rate, basin=False):
-    return root / f"{hull}{'_basin' if basin else ''}_{effect}_s{seed}_{rate:g}hz"
+def _case_dir(root, hull, effect, seed, rate, basin=False, wave_duration_s=1200.0):
+    """A campaign's directory; wave trials of other than 20 min are tagged with their length (``_3h``)."""
+    tag = "" if basin or wave_duration_s == 1200.0 else f"_{wave_duration_s / 3600:g}h"
+    return root / f"{hull}{'_basin' if basin else ''}_{effect}_s{seed}_{rate:g}hz{tag}"
 
 
 def main(argv=None) -> int:
@@ -140,20 +156,30 @@ def main(argv=None) -> int:
     ap.add_argument("--basin-wave-duration-s", type=float, default=600.0)
     a = ap.parse_args(argv)
     rows = []
-    kinds = [False, True] if a.reuse else [a.basin]  # --reuse: every campaign found, basin ones too
-    for basin, hull, effect, seed in itertools.product(kinds, a.hulls, a.effects, range(1, a.seeds + 1)):
-        rate = a.basin_rate_hz if basin else a.rates_hz[(seed - 1) % len(a.rates_hz)]
-        case = _case_dir(a.bags, hull, effect, seed, rate, basin)
-        out = _case_dir(a.out, hull, effect, seed, rate, basin)
+    if a.reuse:  # every campaign found (any kind, seed, rate or duration), in name order
+        todo = []
+        for t in sorted(a.bags.glob("*/truth.json")):
+            tr = json.loads(t.read_text())
+            todo.append((bool(tr.get("basin")), tr["hull"], tr["effect"], int(tr["seed"]), float(tr["rate_hz"]),
+                         float(tr.get("wave_duration_s", 1200.0)), t.parent.name))
+        todo.sort(key=lambda x: (x[0], x[5], x[1], EFFECTS.index(x[2]) if x[2] in EFFECTS else 99, x[3]))
+    else:
+        todo = [(a.basin, hull, effect, seed,
+                 a.basin_rate_hz if a.basin else a.rates_hz[(seed - 1) % len(a.rates_hz)],
+                 a.basin_wave_duration_s if a.basin else a.wave_duration_s, None)
+                for hull, effect, seed in itertools.product(a.hulls, a.effects, range(1, a.seeds + 1))]
+    for basin, hull, effect, seed, rate, dur, name in todo:
+        case = a.bags / name if name else _case_dir(a.bags, hull, effect, seed, rate, basin, dur)
+        out = a.out / case.name
         if not (case / "truth.json").exists():
             if a.reuse:
                 continue
             if basin:
                 spec = CampaignSpec(hull=hull, effect=effect, rate_hz=rate, seed=seed, basin=True,
-                                    scale=a.scale, wave_duration_s=a.basin_wave_duration_s)
+                                    scale=a.scale, wave_duration_s=dur)
             else:
                 spec = CampaignSpec(hull=hull, effect=effect, rate_hz=rate, seed=seed,
-                                    wave_duration_s=a.wave_duration_s, white_noise=(seed % 2 == 0))
+                                    wave_duration_s=dur, white_noise=(seed % 2 == 0))
             make_campaign(spec, case)
         if not (out / "report.json").exists() and not a.reuse:
             t0 = time.perf_counter()
@@ -168,12 +194,13 @@ def main(argv=None) -> int:
         rep = json.loads((out / "report.json").read_text())
         el = (out / "elapsed_s.txt").read_text().strip() if (out / "elapsed_s.txt").exists() else "?"
         rows.append({"case": case.name, "hull": hull, "effect": effect, "seed": seed, "rate_hz": rate, "basin": basin,
-                     "white_noise": truth.get("white_noise"), "elapsed_s": el,
+                     "white_noise": truth.get("white_noise"), "elapsed_s": el, "wave_duration_s": dur,
+                     "rivals": _rivals(rep),
                      "residual": (rep.get("fit", {}).get("residual") or {}),
                      "roll_period_s": truth.get("roll_natural_period_s"), "also_kept": _also_kept(rep),
                      "weakest_fold": _weakest_fold(rep),
                      **_score(truth, rep)})
-        print(json.dumps(rows[-1], default=str), flush=True)
+        print(json.dumps({k: v for k, v in rows[-1].items() if k != "residual"}, default=str), flush=True)
     write_page(a.page, rows)
     return 0
 
@@ -214,6 +241,17 @@ def write_page(path: Path, rows: list) -> None:
         lines.append(f"Fitted parameter within 1 sd of the concealed value: {sum(bool(r['within_1sd']) for r in cov)} "
                      f"of {len(cov)} (a Gaussian sd would hold about two thirds); within 10 %: "
                      f"{sum(bool(r['param_ok']) for r in cov)} of {len(cov)}.")
+        sel = [r for r in cov if r["right"]]
+        stated = [r for r in sel if not r["param_ok"] and (r.get("resolution") or "").startswith("not resolved")]
+        silent = [r for r in sel if not r["param_ok"] and r not in stated]
+        false_alarm = [r for r in sel if r["param_ok"] and (r.get("resolution") or "").startswith("not resolved")]
+        lines.append(f"Of the {len(sel)} cases whose concealed effect was selected first: {len(sel) - len(stated) - len(silent)} "
+                     f"within 10 %, {len(stated)} outside it with the report saying the parameter is not resolved to "
+                     f"10 % and why (its sd, and the source that dominates it: `vtwin.diagnose._resolution`), "
+                     f"{len(silent)} outside it without such a statement"
+                     + (f" ({', '.join(r['case'] for r in silent)})" if silent else "")
+                     + f"; {len(false_alarm)} within 10 % yet stated not resolved (the sd is the resolution, not the "
+                       "error).")
     lagged = [r for r in ok if r["effect"] == "sensor_time_offset" and r.get("param") is not None]
     if any("sensor_time_offset:pose" in a for r in ok for a in r.get("also_kept") or []):
         lines += ["", "A `sensor_time_offset:pose` kept after the concealed effect is the IMUs' filter delay (below): "
@@ -230,9 +268,10 @@ def write_page(path: Path, rows: list) -> None:
             lines.append(f"| {r['case']} | {r['concealed']:.3f} | {d:.4f} | {r['concealed'] - d:.3f} | "
                          f"{r['param']:.4f} | {r['sd']:.4f} |")
     lines += ["", "## Every case", "",
-              "| case | rate Hz | white noise | first selected | right | concealed | recovered +- sd | within 10 % "
-              "| within 1 sd | weakest fold | also kept | explained (residual test) | s |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| case | rate Hz | wave trials s | white noise | first selected | right | concealed | recovered +- sd "
+              "| within 10 % | within 1 sd | resolution stated | weakest fold | round-1 rival kept (score) "
+              "| also selected | explained (residual test) | s |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def f(v):
         if v is None:
@@ -244,15 +283,17 @@ def write_page(path: Path, rows: list) -> None:
         return str(v)
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['case']} | | | {r['error']} | | | | | | | | | |")
+            lines.append(f"| {r['case']} | | | | {r['error']} | | | | | | | | | | | |")
             continue
         res = r.get("residual") or {}
         expl = "-" if not res else ("yes" if res.get("explained") else
                                     f"no ({res.get('unexplained_entries')}/{res.get('entries')})")
         rec = "-" if r.get("param") is None else f"{f(r['param'])} +- {f(r.get('sd'))}"
-        lines.append(f"| {r['case']} | {r['rate_hz']:g} | {r['white_noise']} | {r['first']} | {r['right']} | "
+        lines.append(f"| {r['case']} | {r['rate_hz']:g} | {r.get('wave_duration_s', 1200.0):g} | {r['white_noise']} | "
+                     f"{r['first']} | {r['right']} | "
                      f"{f(r['concealed'])} | {rec} | {f(r['param_ok'])} | {f(r.get('within_1sd'))} | "
-                     f"{f(r.get('weakest_fold'))} | "
+                     f"{r.get('resolution') or '-'} | {f(r.get('weakest_fold'))} | "
+                     f"{'; '.join(r.get('rivals') or []) or '-'} | "
                      f"{'; '.join(r.get('also_kept') or []) or '-'} | {expl} | "
                      f"{r['elapsed_s']} |")
     path.write_text("\n".join(lines) + "\n")

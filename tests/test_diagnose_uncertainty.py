@@ -97,3 +97,48 @@ def test_a_hypothesis_that_does_not_improve_every_fold_is_not_kept():
     assert len(reasons) == 1 and "every held-out fold" in reasons[0], reasons
     held["fold_scores"] = [0.52, 0.197]  # the weakest fold of a true effect on the truthgen page
     assert _reasons(held, [fit, fit], opts) == []
+
+
+def test_a_hypothesis_without_a_fitted_parameter_needs_its_folds_no_worse_only():
+    # the mesh's own nonlinear restoring has nothing to overfit: dual_draft seed 1 scored +5.2 % and
+    # +95.2 % on its folds (its concealed effect); a fold made worse still rejects it
+    from types import SimpleNamespace
+
+    from vtwin.diagnose import DiagnoseOptions, _fold_floor, _GM, _Knuckle, _Nonlinear, _reasons
+
+    opts = DiagnoseOptions()
+    fitted, free = _Knuckle, _Nonlinear
+    assert _fold_floor(fitted, opts) == _fold_floor(_GM, opts) == 0.5 * opts.min_score
+    assert _fold_floor(free, opts) == 0.0
+    held = {"score": 0.52, "fold_scores": [0.052, 0.952], "all_channels_excess_before": 1.0,
+            "all_channels_excess_after": 0.5, "mean_nrmse_before": 0.75, "mean_noise_floor": 0.01}
+    fit = SimpleNamespace(null_sigma=float("nan"))
+    assert _reasons(held, [fit, fit], opts, _fold_floor(free, opts)) == []
+    assert "every held-out fold" in _reasons(held, [fit, fit], opts, _fold_floor(fitted, opts))[0]
+    held["fold_scores"] = [-0.01, 0.952]
+    assert "makes a held-out fold worse" in _reasons(held, [fit, fit], opts, 0.0)[0]
+
+
+def test_a_parameter_not_resolved_to_10_percent_is_reported_with_the_source_of_its_sd():
+    # box100's KG on the truthgen page: 0.668 +- 0.072 m where 0.6 was concealed, the sd set by the
+    # twin's own added-mass uncertainty; the report must say so rather than state a value it cannot hold
+    from vtwin.diagnose import RESOLVE_FRACTION, Candidate, _explanation
+
+    c = Candidate("gm_error", 0.98, ["decays"], {"kg_offset_m": 0.668, "gm_m": 5.83},
+                  {"kg_offset_m": 0.0725, "gm_m": 0.0725}, label="gm_error", eligible=True,
+                  held_out={"fold_parameters": [{"kg_offset_m": 0.66}, {"kg_offset_m": 0.67}]},
+                  sd_sources={"kg_offset_m": {"decay periods": 0.002, "added mass": 0.0725, "folds": 0.005}})
+    r = c.resolution()["kg_offset_m"]
+    assert not r["resolved"] and r["dominant_source"] == "added mass"
+    assert abs(r["relative_sd"] - 0.0725 / 0.668) < 1e-12 and r["relative_sd"] > RESOLVE_FRACTION
+    text = _explanation([c], [], [c], [])
+    assert "Not resolved: kg_offset_m is resolved to +-11 % (1 sd) only" in text and "added-mass" in text
+    assert "gm_m" not in c.resolution()  # derived parameters carry no sources: one statement per effect
+    # resolved: no statement; the fold scatter named when it set the sd, with the two folds' values
+    c.uncertainty["kg_offset_m"] = 0.03
+    assert c.resolution()["kg_offset_m"]["resolved"] and "Not resolved" not in _explanation([c], [], [c], [])
+    c.held_out["fold_parameters"] = [{"kg_offset_m": 0.5}, {"kg_offset_m": 0.7}]
+    c.uncertainty["kg_offset_m"] = 0.1
+    c.sd_sources["kg_offset_m"]["folds"] = 0.1  # half the folds' difference (_with_fold_scatter)
+    r = c.resolution()["kg_offset_m"]
+    assert r["dominant_source"] == "folds" and "give 0.5 and 0.7" in r["why"]

@@ -30,7 +30,8 @@ Selection rule (a hypothesis is kept when all hold):
 
 * cross-validated score ``s = 1 - E_after(held out) / E_before(held out) >= min_score`` (default
   0.2: it removes at least a fifth of the held-out excess misfit of its channels), and each held-out
-  fold's own score is at least ``min_score / 2``;
+  fold's own score is at least ``min_score / 2`` (at least 0 for a hypothesis without a fitted
+  parameter, which cannot overfit: ``_fold_floor``);
 * its parameter differs from "no change" by more than ``n_sigma`` standard deviations (where it
   has one);
 * the held-out misfit over *all* channels does not grow;
@@ -456,11 +457,12 @@ def _excess(errs: dict, channels=None) -> tuple[float, float, float, int]:
 
 
 # ----------------------------------------------------------------------------- fitting helpers
-def _gn_std(ws: Workspace, make, theta, steps, names, channels=None) -> np.ndarray:
+def _gn_std(ws: Workspace, make, theta, steps, names, channels=None, parts: dict | None = None) -> np.ndarray:
     """Standard deviations of parameters theta: the larger of the Gauss-Newton value (central
     differences of the residuals, inflated by the residuals' AR(1) factor) and the leave-one-trial-out
     jackknife (:func:`_trial_jackknife_std`), which holds the model error a trial shares across its
-    samples and the disagreement between trials."""
+    samples and the disagreement between trials.  ``parts`` (a dict) receives both (``noise``,
+    ``trials``, arrays) and the parameters' correlation matrix (``correlation``)."""
     theta = np.atleast_1d(np.asarray(theta, float))
     v0 = ws.variant(make(theta))
     r0, n_factor, groups = ws.residuals(v0, names, channels)
@@ -483,6 +485,9 @@ def _gn_std(ws: Workspace, make, theta, steps, names, channels=None) -> np.ndarr
         return np.full(theta.size, math.nan)
     sd = np.sqrt(np.clip(np.diag(cov), 0, None))
     jk = _trial_jackknife_std(J, r0, groups)
+    if parts is not None:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            parts.update(noise=sd, trials=jk, correlation=cov / np.outer(sd, sd))
     return np.where(np.isfinite(jk), np.fmax(sd, jk), sd)
 
 
@@ -576,7 +581,19 @@ class _Fit:
     doc: dict
     null_sigma: float = math.nan  # |theta - null| / sigma of the main parameter (NaN: no parameter)
     notes: list = field(default_factory=list)
+    # what each parameter's sd is made of: {parameter: {source: sd}} (sources: SD_SOURCES), so that a
+    # report can say why a parameter is not resolved
+    sd_parts: dict = field(default_factory=dict)
 
+
+def _gn_parts(parts: dict, k: int) -> dict:
+    """{source: sd} of parameter k from :func:`_gn_std`'s ``parts``."""
+    out = {}
+    for src in ("noise", "trials"):
+        v = parts.get(src)
+        if v is not None and math.isfinite(float(v[k])):
+            out[src] = float(v[k])
+    return out
 
 class _Hypothesis:
     """An effect with its fitting strategy.  ``channels(c)``: the channels it can change."""
@@ -644,18 +661,25 @@ class _Viscous(_Hypothesis):
                 d = self._minimise_E(lambda v: make([x, v]), fit_names, -min(zeta0, 0.02) - 1e-4, 0.02, d,
                                      xatol=2e-5)
                 x = self._minimise_E(lambda v: make([v, d]), fit_names, 0.0, hi, x, xatol=0.01)
-            sd_all = _gn_std(ws, make, [max(x, 0.05), d], [0.05, 2e-4], fit_names, self.channels)
+            parts = {}
+            sd_all = _gn_std(ws, make, [max(x, 0.05), d], [0.05, 2e-4], fit_names, self.channels, parts)
             sd, d_sd = float(sd_all[0]), float(sd_all[1])
         else:
-            sd = float(_gn_std(ws, make, [max(x, 0.05)], [0.05], fit_names, self.channels)[0])
+            parts = {}
+            sd = float(_gn_std(ws, make, [max(x, 0.05)], [0.05], fit_names, self.channels, parts)[0])
             d_sd = math.nan
         b2, b2_sd = x * scale, sd * scale
+        b2_parts = {k: v * scale for k, v in _gn_parts(parts, 0).items()}
+        corr = parts.get("correlation")
+        if corr is not None and corr.shape == (2, 2) and math.isfinite(float(corr[0, 1])):
+            b2_parts["correlation with roll_linear_fraction_change"] = float(corr[0, 1])
         notes = [] if b2_0 is None else [f"decay estimate before the fit: B2 = {b2_0:.3g} N m s^2/rad^2"]
         if len(fit_names) >= 2:
             notes.append(f"linear roll damping fitted beside it: fraction of critical {zeta0:.4f} -> {zeta0 + d:.4f}")
         return _Fit({"roll_quadratic_N_m_s2_rad2": b2, "roll_linear_fraction_change": d},
                     {"roll_quadratic_N_m_s2_rad2": b2_sd, "roll_linear_fraction_change": d_sd}, make([x, d]),
-                    b2 / b2_sd if b2_sd > 0 else math.nan, notes)
+                    b2 / b2_sd if b2_sd > 0 else math.nan, notes,
+                    sd_parts={"roll_quadratic_N_m_s2_rad2": b2_parts})
 
 
 class _GM(_Hypothesis):
@@ -687,17 +711,21 @@ class _GM(_Hypothesis):
                     break
                 r, _ = _mean_ratio(figs)
             sd = 2.0 * (gm0 - d) * r_se  # dGM/dr = -2 GM / r^3, r ~ 1
+            sd_parts = {"decay periods": sd}
             notes.append(f"from {len(decays)} roll decays: period ratio {r:.4f} after the fit")
         else:
             d = self._minimise_E(make, names, -0.3 * gm0, 0.3 * gm0, None, xatol=0.005 * gm0)
-            sd = float(_gn_std(ws, make, [d], [0.01 * gm0], names, self.channels)[0])
+            parts = {}
+            sd = float(_gn_std(ws, make, [d], [0.01 * gm0], names, self.channels, parts)[0])
+            sd_parts = _gn_parts(parts, 0)
         # the twin's own added-mass uncertainty moves the period by dT/T: GM by 2 dT/T (T ~ GM^-1/2)
         sd_model = 2.0 * gm0 * _model_period_fraction(self.base.model, self.base.ds, ws.opts)
+        sd_parts["added mass"] = sd_model
         sd = math.hypot(sd, sd_model)
         notes.append(f"includes the twin's added-mass uncertainty ({100 * ws.opts.added_mass_uncertainty:.0f} % of "
                      f"A44): {sd_model:.3g} m of KG")
         return _Fit({"kg_offset_m": d, "gm_m": gm0 - d}, {"kg_offset_m": sd, "gm_m": sd}, make(d),
-                    abs(d) / sd if sd > 0 else math.nan, notes)
+                    abs(d) / sd if sd > 0 else math.nan, notes, sd_parts={"kg_offset_m": sd_parts})
 
 
 class _Inertia(_Hypothesis):
@@ -726,16 +754,20 @@ class _Inertia(_Hypothesis):
                 if abs(r - 1.0) < 0.2 * r_se:
                     break
             sd = (i44 * f * f + a44) / (i44 * f) * r_se  # df/dr at r ~ 1
+            sd_parts = {"decay periods": sd}
         else:
             f = self._minimise_E(make, names, 0.5, 2.0, None, xatol=1e-4)
-            sd = float(_gn_std(ws, make, [f], [0.005], names, self.channels)[0])
+            parts = {}
+            sd = float(_gn_std(ws, make, [f], [0.005], names, self.channels, parts)[0])
+            sd_parts = _gn_parts(parts, 0)
         sd_model = 0.5 * ws.opts.added_mass_uncertainty * a44 / i44  # the A44 uncertainty as a kxx factor
+        sd_parts["added mass"] = sd_model
         sd = math.hypot(sd, sd_model)
         return _Fit({"kxx_factor": f, "kxx_m": f * float(m.vessel.loading.radii_of_gyration[0])},
                     {"kxx_factor": sd, "kxx_m": sd * float(m.vessel.loading.radii_of_gyration[0])}, make(f),
                     abs(f - 1.0) / sd if sd > 0 else math.nan,
                     [f"includes the twin's added-mass uncertainty ({100 * ws.opts.added_mass_uncertainty:.0f} % of "
-                     f"A44): {sd_model:.3g} of the factor"])
+                     f"A44): {sd_model:.3g} of the factor"], sd_parts={"kxx_factor": sd_parts})
 
 
 class _Wells(_Hypothesis):
@@ -767,6 +799,7 @@ class _Wells(_Hypothesis):
 
 class _Nonlinear(_Hypothesis):
     effect = "nonlinear_restoring"
+    fitted = False  # no free parameter (the selection rule's fold floor: _fold_floor)
 
     def fit(self, names):
         figs = _decay_figures(self.ws, self.base, names)
@@ -857,14 +890,20 @@ class _Knuckle(_Hypothesis):
         k = _minimise_scalar(lambda k_: E(k_, g), max(0.25 * amp_deg, k - step * amp_deg),
                              min(amp_deg, k + step * amp_deg), xatol=0.03 * amp_deg, maxiter=6)
         g = _minimise_scalar(lambda g_: E(k, g_), -0.8, 3.0, x0=g, xatol=0.01, maxiter=6)
-        sd = _gn_std(ws, make, [k, g], [0.02 * amp_deg, 0.02], fit_names, self.channels)
+        parts = {}
+        sd = _gn_std(ws, make, [k, g], [0.02 * amp_deg, 0.02], fit_names, self.channels, parts)
         # a stiffening is a C44 change above the knuckle: the twin's added-mass uncertainty allows 2 dT/T of it
-        sd[1] = math.hypot(sd[1], 2.0 * _model_period_fraction(self.base.model, self.base.ds, ws.opts),
-                           KNUCKLE_STIFFENING_SD)
+        sd_am = 2.0 * _model_period_fraction(self.base.model, self.base.ds, ws.opts)
+        g_parts = {**_gn_parts(parts, 1), "added mass": sd_am, "hull lines": KNUCKLE_STIFFENING_SD}
+        corr = parts.get("correlation")
+        if corr is not None and math.isfinite(float(corr[0, 1])):
+            g_parts["correlation with roll_knuckle_deg"] = float(corr[0, 1])
+        sd[1] = math.hypot(sd[1], sd_am, KNUCKLE_STIFFENING_SD)
         return _Fit({"roll_knuckle_deg": k, "roll_stiffening_above_knuckle": g},
                     {"roll_knuckle_deg": float(sd[0]), "roll_stiffening_above_knuckle": float(sd[1])}, make([k, g]),
                     abs(g) / float(sd[1]) if sd[1] > 0 else math.nan,
-                    [f"the largest heel in these trials is {amp_deg:.2f} deg: a knuckle above it cannot be seen"])
+                    [f"the largest heel in these trials is {amp_deg:.2f} deg: a knuckle above it cannot be seen"],
+                    sd_parts={"roll_stiffening_above_knuckle": g_parts, "roll_knuckle_deg": _gn_parts(parts, 0)})
 
     @property
     def label(self):
@@ -911,9 +950,11 @@ class _Mooring(_Hypothesis):
             return None
         waves = [n for n in names if self.ws.trials[n].kind == "decay"] or names
         x = self._minimise_E(make, waves, -1.0, 1.0, None, xatol=0.01)
-        sd = float(_gn_std(self.ws, make, [x], [0.01], waves, self.channels)[0])
+        parts = {}
+        sd = float(_gn_std(self.ws, make, [x], [0.01], waves, self.channels, parts)[0])
         return _Fit({"stiffness_factor": 10**x}, {"stiffness_factor": 10**x * math.log(10) * sd}, make(x),
-                    abs(x) / sd if sd > 0 else math.nan)
+                    abs(x) / sd if sd > 0 else math.nan,
+                    sd_parts={"stiffness_factor": {k: 10**x * math.log(10) * v for k, v in _gn_parts(parts, 0).items()}})
 
 
 class _LeverArm(_Hypothesis):
@@ -1154,12 +1195,21 @@ class Candidate:
     reasons: list = field(default_factory=list)  # why not kept
     doc: dict | None = field(default=None, repr=False)
     round: int = 1
+    sd_sources: dict = field(default_factory=dict)  # {parameter: {source: sd}} (_Fit.sd_parts)
+
+    def resolution(self) -> dict:
+        """{parameter: how well it is resolved} (:func:`_resolution`)."""
+        return _resolution(self)
 
     def to_json(self) -> dict:
-        return _jsonable({"effect": self.effect, "label": self.label or self.effect, "score": self.score,
-                          "evidence": self.evidence, "parameters": self.parameters, "uncertainty": self.uncertainty,
-                          "held_out": self.held_out, "kept": self.eligible, "not_kept_because": self.reasons,
-                          "round": self.round})
+        out = {"effect": self.effect, "label": self.label or self.effect, "score": self.score,
+               "evidence": self.evidence, "parameters": self.parameters, "uncertainty": self.uncertainty,
+               "held_out": self.held_out, "kept": self.eligible, "not_kept_because": self.reasons,
+               "round": self.round}
+        if self.sd_sources:
+            out["uncertainty_sources"] = self.sd_sources
+            out["resolution"] = self.resolution()
+        return _jsonable(out)
 
 
 @dataclass
@@ -1353,21 +1403,33 @@ def _with_fold_scatter(unc: dict, fold_params: list) -> dict:
     return out
 
 
-def _reasons(held: dict, fits: list, opts: DiagnoseOptions) -> list:
+def _fold_floor(hyp, opts: DiagnoseOptions) -> float:
+    """The score every held-out fold must reach.  A fitted hypothesis: min_score / 2 (a fit that leaves a
+    fold as it was holds something particular to the trials it was fitted on).  One without a fitted
+    parameter (the mesh's own nonlinear restoring) cannot overfit: a fold of small-amplitude trials that
+    barely excite it is no evidence against it, so it need only not make a fold worse (0).  Set on: that
+    hypothesis's first fold scored -0.11 to -573 on all 52 truthgen reports and the 12 wtiv ones, +0.235
+    and +0.052 on dual_draft's two seeds (the concealed effect; second folds +0.95)."""
+    return 0.5 * opts.min_score if getattr(hyp, "fitted", True) else 0.0
+
+
+def _reasons(held: dict, fits: list, opts: DiagnoseOptions, fold_floor: float | None = None) -> list:
     """Why a hypothesis does not earn its keep (empty: it does), by the selection rule."""
     reasons = []
+    floor = 0.5 * opts.min_score if fold_floor is None else fold_floor
     if held["score"] < opts.min_score:
         reasons.append(f"removes {100 * held['score']:.1f} % of the held-out misfit of its channels "
                        f"(< {100 * opts.min_score:.0f} %)")
     fs = held.get("fold_scores") or []
-    if fs and min(fs) < 0.5 * opts.min_score:
+    if fs and min(fs) < floor:
         # cross-validation: an effect the data hold improves every held-out fold; one that leaves a fold as
         # it was fits something particular to the trials it was fitted on.  Set on truthgen: false effects
         # kept with fold scores (+0.52, -0.07) (a bilge80 control, mooring factor 0.24) and (+0.005, +0.35)
         # (a mooring factor second to the concealed viscous damping, bilge80 basin); the true effects kept
         # on either generator had every fold at +0.197 or more
         rest = held.get("folds", len(fs)) - len(fs)
-        reasons.append(f"it does not improve every held-out fold by {50 * opts.min_score:.0f} % (fold scores "
+        reasons.append((f"it does not improve every held-out fold by {100 * floor:.0f} %" if floor > 0 else
+                        "it makes a held-out fold worse") + " (fold scores "
                        + ", ".join(f"{100 * x:+.1f} %" for x in fs)
                        + (f"; {rest} more fold{'s' * (rest > 1)} not fitted: one failing fold decides" if rest > 0
                           else "") + ")")
@@ -1490,12 +1552,13 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
             h, label = item
             ts = time.perf_counter()
             # a failing fold decides (sensor hypotheses excepted: _exclusive compares their full scores)
-            stop = 0.5 * opts.min_score if opts.stop_at_failing_fold and not h.effect.startswith("sensor_") else None
+            floor = _fold_floor(h, opts)
+            stop = floor if opts.stop_at_failing_fold and not h.effect.startswith("sensor_") else None
             fits, held, fnotes = _evaluate(ws, h, folds, current, stop_below=stop)
             fnotes = [f"{label}: {n}" for n in fnotes]
             if not fits:
                 return None, fnotes, None
-            reasons = _reasons(held, fits, opts)
+            reasons = _reasons(held, fits, opts, floor)
             fit = fits[0]
             if not reasons:  # kept: final parameters from all trials
                 try:
@@ -1503,11 +1566,16 @@ def diagnose(doc: dict, trials: list, *, base_dir=None, options: DiagnoseOptions
                 except (VtwinError, EffectError) as e:
                     reasons.append(f"fit on all trials failed: {e}")
                 fit.uncertainty = _with_fold_scatter(fit.uncertainty, [f.params for f in fits])
+                if len(fits) == 2:
+                    for k in fit.sd_parts:
+                        va, vb = fits[0].params.get(k), fits[1].params.get(k)
+                        if isinstance(va, (int, float)) and isinstance(vb, (int, float)):
+                            fit.sd_parts[k]["folds"] = 0.5 * abs(float(va) - float(vb))
             else:
                 fit.notes = fit.notes + [f"parameters from the fit on {', '.join(folds[0][0])} only (not kept)"]
             c = Candidate(h.effect, float(held["score"]), _signature_evidence(h.effect, lr, fit, label),
                           fit.params, fit.uncertainty, label=label, held_out=held, doc=fit.doc, round=rnd,
-                          eligible=not reasons, reasons=reasons)
+                          eligible=not reasons, reasons=reasons, sd_sources=fit.sd_parts)
             return c, fnotes, (f"round {rnd}: {label}: score {c.score:+.3f}{'' if c.eligible else ' (not kept)'} "
                                f"({time.perf_counter() - ts:.1f} s)")
 
@@ -1592,6 +1660,55 @@ def _exclusive(cands: list) -> None:
                                      f"removes {100 * (second.score if c is top else top.score):.0f} % (the cause is "
                                      "common to the sensors)")
                     c.eligible = False
+
+
+# a kept parameter whose sd exceeds this fraction of its value is reported as not resolved, with the source
+# that dominates its sd: the issue's acceptance asks every fitted parameter within 10 % of the truth or a
+# stated reason why it cannot be
+RESOLVE_FRACTION = 0.10
+_SOURCE_TEXT = {
+    "noise": "the records' noise and the twin's remaining misfit (Gauss-Newton, AR(1)-corrected): longer or "
+             "more trials narrow it",
+    "trials": "the trials disagree (leave-one-trial-out spread): the twin's other errors differ between trials",
+    "folds": "the two halves of the campaign give {a} and {b}",
+    "decay periods": "the scatter of the decays' period ratios: more decays narrow it",
+    "added mass": "the twin's own roll added-mass uncertainty (DiagnoseOptions.added_mass_uncertainty of A44), "
+                  "from which a change this small cannot be told: a measured GM (inclining test) or roll "
+                  "inertia resolves it",
+    "hull lines": "the accuracy of a restoring change above a heel from approximate hull lines "
+                  "(KNUCKLE_STIFFENING_SD of C44)",
+}
+
+
+def _resolution(c: Candidate) -> dict:
+    """Per parameter with recorded sd sources: its relative sd, whether it is resolved to
+    RESOLVE_FRACTION, the dominant source and, when not resolved, why (a sentence)."""
+    out = {}
+    folds = (c.held_out or {}).get("fold_parameters") or []
+    for k, parts in c.sd_sources.items():
+        v, u = c.parameters.get(k), c.uncertainty.get(k)
+        if not (isinstance(v, (int, float)) and isinstance(u, (int, float)) and math.isfinite(u) and v != 0):
+            continue
+        rel = abs(u) / abs(v)
+        srcs = {s: x for s, x in parts.items() if s in _SOURCE_TEXT and math.isfinite(x)}
+        if "folds" in srcs and u > 0 and srcs["folds"] >= u * (1 - 1e-9):
+            dom = "folds"  # the fold scatter set the sd (_with_fold_scatter)
+        else:
+            dom = max(srcs, key=srcs.get) if srcs else None
+        entry = {"relative_sd": rel, "resolved": rel <= RESOLVE_FRACTION, "dominant_source": dom}
+        if not entry["resolved"]:
+            why = _SOURCE_TEXT.get(dom, "")
+            if dom == "folds" and len(folds) == 2:
+                why = why.format(a=f"{folds[0].get(k, math.nan):.4g}", b=f"{folds[1].get(k, math.nan):.4g}")
+            text = (f"{k} is resolved to +-{100 * rel:.0f} % (1 sd) only, not {100 * RESOLVE_FRACTION:.0f} %"
+                    + (f": {why}" if why else ""))
+            for name, r in parts.items():
+                if name.startswith("correlation with ") and math.isfinite(r) and abs(r) >= 0.8:
+                    text += (f"; it trades off against {name[len('correlation with '):]} (correlation {r:+.2f}): "
+                             "trials that excite them differently separate them")
+            entry["why"] = text
+        out[k] = entry
+    return out
 
 
 def _fmt_params(c: Candidate) -> str:
@@ -1680,6 +1797,9 @@ def _explanation(selected, ties, candidates, weak, residual=None) -> str:
             parts.append(f"The twin left out {e.left_out} [{c.label}]. Fitted: {_fmt_params(c)}. On trials it was "
                          f"not fitted to it removes {100 * c.score:.0f} % of the twin's excess misfit on the channels "
                          f"it affects. Evidence: {'; '.join(c.evidence)}.")
+            unresolved = [r["why"] for r in c.resolution().values() if not r["resolved"]]
+            if unresolved:
+                parts.append("Not resolved: " + "; ".join(unresolved) + ".")
         s = " ".join(parts)
         for t in ties:
             s += (f" {t.label} explains the held-out data nearly as well ({100 * t.score:.0f} % against "
