@@ -42,7 +42,7 @@ def apply_env(env: dict):
 
 def ros_args(params: dict) -> list:
     """``--ros-args -p k:=v ...``, as the launcher builds them."""
-    from vessel_sim.launcher import _ros_args
+    from vtwin_bringup.launcher import _ros_args
 
     return _ros_args(params)
 

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from vtwin.cli import main
+from vtwin_bringup.cli import main  # the top: simulate --out writes through the ROS adapter
 
 
 def _json(capsys, argv):
@@ -66,3 +66,11 @@ def test_bad_input_is_one_line_exit_2(capsys, argv, msg):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert msg in err and err.count("\n") == 1
+
+
+def test_the_core_cli_alone_refuses_to_write_a_recording(tmp_path, capsys):
+    # the core imports no adapter package: simulate --out needs the writer the top command line gives it
+    from vtwin.cli import main as core_main
+
+    assert core_main(["simulate", "wtiv", "--duration-s", "20", "--out", str(tmp_path / "rec")]) == 2
+    assert "ROS adapter" in capsys.readouterr().err and not (tmp_path / "rec").exists()

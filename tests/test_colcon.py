@@ -1,4 +1,4 @@
-"""`colcon build` builds the three packages (for users with a full ROS 2 install) with their entry points,
+"""`colcon build` builds the four packages (for users with a full ROS 2 install) with their entry points,
 launch file, configuration and the core's data files."""
 
 import ast
@@ -18,16 +18,17 @@ def test_colcon_build(tmp_path):
                         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
                        cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    assert "3 packages finished" in r.stdout, r.stdout[-2000:]
+    assert "4 packages finished" in r.stdout, r.stdout[-2000:]
     inst = tmp_path / "install"
-    for exe in ("vessel_sim", "recorder", "replay", "viewer", "vtwin"):
+    for exe in ("vessel_sim", "recorder", "replay", "viewer"):
         assert (inst / "vessel_sim/lib/vessel_sim" / exe).exists(), exe
+    assert (inst / "vtwin_bringup/lib/vtwin_bringup/vtwin").exists()
     assert (inst / "motion_monitor/lib/motion_monitor/motion_monitor").exists()
     share = inst / "vessel_sim/share/vessel_sim"
-    for f in ("launch/vtwin.launch.py", "config/fastdds_localhost.xml", "config/vessel_sim.yaml",
-              "config/motion_monitor.yaml", "package.xml"):
+    for f in ("config/fastdds_localhost.xml", "config/vessel_sim.yaml", "config/motion_monitor.yaml", "package.xml"):
         assert (share / f).exists(), f
-    ast.parse((share / "launch/vtwin.launch.py").read_text())  # the launch file is valid Python
+    launch = inst / "vtwin_bringup/share/vtwin_bringup/launch/vtwin.launch.py"
+    ast.parse(launch.read_text())  # the launch file is valid Python
     site = inst / f"vtwin/lib/python{sys.version_info.major}.{sys.version_info.minor}/site-packages/vtwin"
     assert list((site / "data/hydrodb").glob("wtiv-*.nc")), "shipped databases missing from the install"
     assert (site / "data/criteria/default.yaml").exists()

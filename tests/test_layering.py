@@ -35,3 +35,133 @@ def test_blocker_really_blocks():
     code = BLOCKER.replace("import vtwin", "import rclpy") % str(CORE)
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode != 0 and "core imported rclpy" in res.stderr
+
+
+# ----------------------------------------------------------------------------- layers (issue 15)
+# Every import counts, function-local ones included (they are how a cycle hides: nothing fails at run
+# time).  Packages, bottom to top: the core, the simulator/recorder/viewer adapters, the monitor node,
+# the command line.  Core modules, bottom to top (docs/architecture.md); a module may import its own
+# layer and the layers below, never one above.
+import ast  # noqa: E402
+
+PACKAGES = ("vtwin", "vessel_sim", "motion_monitor", "vtwin_bringup")
+CORE_LAYERS = {
+    "base": ("__init__", "errors", "jsonsafe", "sea_state", "parallel"),
+    "signals": ("spectra", "statistics", "exceedance", "decay", "sysid", "clocks", "release", "scatter",
+                "imu_geometry"),
+    "hydro": ("mesh", "hydrodb", "radiation", "hydrocheck", "bem_settings", "bem", "wamit", "vessel", "hull",
+              "hydrostatics", "model", "nonlinear", "waves", "cylinder_reference"),
+    "dynamics": ("response", "timedomain", "relative_motion", "leg_impact", "seakeeping", "live"),
+    "operations": ("criteria", "operability", "limits", "monitor"),
+    "diagnosis": ("effects", "locate", "diagnose", "diagnose_report", "diagnose_plots", "sindy_baseline"),
+    "pages": ("report", "validation", "validation_hulls", "validation_ops", "validation_td",
+              "validation_operations"),
+    "cli": ("cli",),
+}
+
+
+def _modules(pkg: str) -> dict:
+    base = ROOT / "ros_ws/src" / pkg
+    out = {}
+    for f in sorted((base / pkg).rglob("*.py")):
+        parts = f.relative_to(base).with_suffix("").parts
+        out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = f
+    return out
+
+
+def import_edges() -> dict:
+    """{module: {imported project module: first line}} over every import statement of the four packages."""
+    mods = {}
+    for p in PACKAGES:
+        mods.update(_modules(p))
+    edges = {}
+    for m, f in mods.items():
+        is_pkg = f.name == "__init__.py"
+        for n in ast.walk(ast.parse(f.read_text())):
+            if isinstance(n, ast.ImportFrom):
+                if n.level:
+                    base = m.split(".")[: len(m.split(".")) - n.level + int(is_pkg)]
+                    target = ".".join(base + ([n.module] if n.module else []))
+                else:
+                    target = n.module or ""
+                names = [f"{target}.{a.name}" for a in n.names] + [target]
+            elif isinstance(n, ast.Import):
+                names = [a.name for a in n.names]
+            else:
+                continue
+            for t in names:
+                while t and t not in mods:
+                    t = t.rpartition(".")[0]
+                if t and t != m:
+                    edges.setdefault(m, {}).setdefault(t, n.lineno)
+    return edges
+
+
+def _core_layer() -> dict:
+    return {f"vtwin.{m}" if m != "__init__" else "vtwin": i
+            for i, (_, ms) in enumerate(CORE_LAYERS.items()) for m in ms}
+
+
+def layer_violations(edges: dict) -> list:
+    layer = _core_layer()
+    bad = []
+    for a, tgts in edges.items():
+        for b, line in tgts.items():
+            pa, pb = PACKAGES.index(a.split(".")[0]), PACKAGES.index(b.split(".")[0])
+            if pb > pa:
+                bad.append(f"{a}:{line} imports {b}: package {PACKAGES[pb]} is above {PACKAGES[pa]}")
+            elif pa == pb == 0 and layer[b] > layer[a]:
+                names = list(CORE_LAYERS)
+                bad.append(f"{a}:{line} imports {b}: layer {names[layer[b]]} is above {names[layer[a]]}")
+    return bad
+
+
+def test_every_core_module_has_a_layer():
+    core = set(_modules("vtwin"))
+    assert core == set(_core_layer()), (sorted(core - set(_core_layer())), sorted(set(_core_layer()) - core))
+
+
+def test_no_module_imports_from_a_layer_above_it():
+    assert layer_violations(import_edges()) == []
+
+
+def test_the_import_graph_has_no_cycle():
+    edges = import_edges()
+    state, stack, cycles = {}, [], []
+
+    def visit(m):
+        state[m] = 1
+        stack.append(m)
+        for t in edges.get(m, {}):
+            if state.get(t) == 1:
+                cycles.append(stack[stack.index(t):] + [t])
+            elif t not in state:
+                visit(t)
+        stack.pop()
+        state[m] = 2
+    for m in sorted(edges):
+        if m not in state:
+            visit(m)
+    assert cycles == []
+
+
+def test_the_layer_check_sees_function_local_imports():
+    # the check must be able to fail: the upward, function-local import this issue found
+    # (limits -> validation_ops) and a core module importing an adapter
+    edges = {"vtwin.limits": {"vtwin.validation_ops": 128}, "vtwin.cli": {"vessel_sim.twin_recording": 366}}
+    bad = layer_violations(edges)
+    assert len(bad) == 2 and "layer pages is above operations" in bad[0] and "package vessel_sim" in bad[1]
+    # and import_edges reads the function-local imports of the tree (vtwin.cli's are all inside functions)
+    assert "vtwin.seakeeping" in import_edges()["vtwin.cli"]
+
+
+def test_package_xml_dependencies_are_the_imports_and_acyclic():
+    import re
+
+    edges = import_edges()
+    for pkg in PACKAGES[1:]:
+        xml = (ROOT / "ros_ws/src" / pkg / "package.xml").read_text()
+        declared = set(re.findall(r"<exec_depend>(\w+)</exec_depend>", xml)) & set(PACKAGES)
+        used = {b.split(".")[0] for a, t in edges.items() if a.split(".")[0] == pkg for b in t} - {pkg}
+        assert used <= declared, (pkg, "imports undeclared", sorted(used - declared))
+        assert all(PACKAGES.index(d) < PACKAGES.index(pkg) for d in declared), (pkg, declared)

@@ -15,7 +15,8 @@ from vtwin.criteria import CriteriaSet, Criterion, OperationMode, load_criteria
 from vtwin.errors import WaveRecordError
 from vtwin.model import build_model, load_database
 from vtwin.operability import estimate_sea_state, polar_plot, predict, time_to_limit
-from vtwin.response import SeaState, compute_rao, sea_state_response
+from vtwin.response import WaveSpectrum, compute_rao
+from vtwin.seakeeping import sea_state_response
 from vtwin.spectra import jonswap
 from vtwin.waves import WaveField
 
@@ -63,7 +64,7 @@ def test_consistent_with_sea_state_response(wtiv, pred):
     acc rms at a crane rest, roll rms and the helideck heave-rate most probable maximum in 3 h."""
     m, ds = wtiv
     for h in (90.0, 135.0):
-        r = sea_state_response(m, ds, SeaState.jonswap(HS, TP, GAMMA, h))
+        r = sea_state_response(m, ds, WaveSpectrum.jonswap(HS, TP, GAMMA, h))
         acc = r.points["P1_main_crane_rest"]["vertical_acc_m_s2"]["sigma"]
         roll = r.motions["roll_deg"]["sigma"] * DEG
         vz = r.points["P5_helideck"]["vertical_vel_m_s"]["mpm"]
@@ -99,7 +100,7 @@ def test_inclination_is_roll_and_pitch_combined(wtiv, pred):
     maximum follows from the roll and pitch moments of sea_state_response."""
     m, ds = wtiv
     h = 135.0
-    r = sea_state_response(m, ds, SeaState.jonswap(HS, TP, GAMMA, h)).motions
+    r = sea_state_response(m, ds, WaveSpectrum.jonswap(HS, TP, GAMMA, h)).motions
     m0 = m2 = 0.0
     for k in ("roll_deg", "pitch_deg"):
         s0 = (r[k]["sigma"] * DEG) ** 2
@@ -176,13 +177,13 @@ def test_quadratic_damping_linearised_per_heading(wtiv, write_vessel):
     p = predict(m, ds, crit, hs_m=HS, tp_s=TP, gamma=GAMMA, headings_deg=heads)
     roll = p.modes["roll_only"].utilisation * 2.0 * DEG / 2  # significant limit 2 deg -> rms
     for i, h in enumerate(heads):
-        ref = sea_state_response(m, ds, SeaState.jonswap(HS, TP, GAMMA, h)).motions["roll_deg"]["sigma"] * DEG
+        ref = sea_state_response(m, ds, WaveSpectrum.jonswap(HS, TP, GAMMA, h)).motions["roll_deg"]["sigma"] * DEG
         assert roll[i] == pytest.approx(ref, rel=1e-9)  # the same iteration, heading by heading
     # the naive shortcut: iterate once at 90 deg and reuse the damping at 60 deg
-    sea90 = SeaState.jonswap(HS, TP, GAMMA, 90.0)
+    sea90 = WaveSpectrum.jonswap(HS, TP, GAMMA, 90.0)
     lo, hi = float(ds.omega.min()), float(ds.omega.max())
     keep = (sea90.omega >= lo) & (sea90.omega <= hi)
-    sea90 = SeaState(sea90.omega[keep], sea90.spectrum[keep], sea90.heading)
+    sea90 = WaveSpectrum(sea90.omega[keep], sea90.spectrum[keep], sea90.heading)
     naive = compute_rao(m, ds, headings=[60 * DEG, 90 * DEG], omega=sea90.omega, sea_state=sea90)
     s60 = math.sqrt(np.trapezoid(np.abs(naive.xi[0, :, 3]) ** 2 * sea90.spectrum, sea90.omega))
     assert abs(s60 / roll[0] - 1) > 0.02  # the heading-dependent linearisation matters (> 2 %)

@@ -247,10 +247,11 @@ def test_sea_state_response_carries_watch_points_and_leg_impact(wtiv):
     the operability prediction's channels (linear damping: the same RAOs)."""
     from vtwin.leg_impact import spectral_impact
     from vtwin.operability import predict
-    from vtwin.response import SeaState, sea_state_response
+    from vtwin.response import WaveSpectrum
+    from vtwin.seakeeping import sea_state_response
 
     m, ds = wtiv
-    r = sea_state_response(m, ds, SeaState.jonswap(2.5, 8.2, 1.0, 135.0))
+    r = sea_state_response(m, ds, WaveSpectrum.jonswap(2.5, 8.2, 1.0, 135.0))
     e = spectral_impact(m, ds, hs_m=2.5, tp_s=8.2, gamma=1.0, headings_deg=[135.0])
     assert r.leg_impact["P_H_N"] == pytest.approx(float(e.forces_N["P_H"][0]), rel=1e-9)
     assert r.leg_impact["P_V_N"] == pytest.approx(float(e.forces_N["P_V"][0]), rel=1e-9)

@@ -7,7 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from vtwin.live import LiveTwin, Samples, SeaStateSetting, schema_samples, watch_point_xy
+from vtwin.live import LiveTwin, Samples, schema_samples, watch_point_xy
+from vtwin.sea_state import SeaStateSetting
 from vtwin.model import build_model, load_database
 from vtwin.waves import WaveField
 

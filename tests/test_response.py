@@ -8,8 +8,8 @@ import yaml
 
 from vtwin import bem
 from vtwin.model import bem_arguments, build_model
-from vtwin.response import (RAO, SeaState, compute_rao, critical_damping, excitation_at,
-                            natural_frequency, sea_state_response)
+from vtwin.response import RAO, WaveSpectrum, compute_rao, critical_damping, excitation_at, natural_frequency
+from vtwin.seakeeping import sea_state_response
 from vtwin.spectra import jonswap
 
 from conftest import BOX
@@ -102,7 +102,7 @@ def test_quadratic_damping_rao_falls_with_sea_state(box, tmp_path):
     om = np.linspace(0.2, 1.3, 300)
     peaks = []
     for hs in (1.0, 4.0):
-        sea = SeaState(om, jonswap(om, hs, 2 * math.pi / 0.6, 3.3), math.pi / 2)
+        sea = WaveSpectrum(om, jonswap(om, hs, 2 * math.pi / 0.6, 3.3), math.pi / 2)
         r = compute_rao(m, ds, headings=[math.pi / 2], omega=om, sea_state=sea)
         assert r.iterations >= 1 and not r.notes
         peaks.append(np.max(np.abs(r.dof("roll"))))
@@ -183,7 +183,7 @@ def test_point_kinematics_against_finite_differences(box):
 def test_sea_state_statistics_consistent(box):
     _, model, ds = box
     om = np.linspace(0.05, 3.0, 600)
-    sea = SeaState(om, jonswap(om, 2.0, 9.0, 3.3), math.radians(135))
+    sea = WaveSpectrum(om, jonswap(om, 2.0, 9.0, 3.3), math.radians(135))
     r = sea_state_response(model, ds, sea, duration_s=3 * 3600)
     heave = r.motions["heave_m"]
     assert heave["one_1000"] > heave["one_100"] > heave["significant"] > 0

@@ -271,7 +271,7 @@ def test_replay_equals_live(env, tmp_path):
                       env, tmp_path / "monitor2.log")
     try:
         assert rec.wait_for("ready:", 60) and mon.wait_for("ready:", 60)
-        rp = subprocess.run([sys.executable, "-m", "vessel_sim.cli", "replay", str(bag), "--rate", "10",
+        rp = subprocess.run([sys.executable, "-m", "vtwin_bringup.cli", "replay", str(bag), "--rate", "10",
                              "--wait-for-subscribers", "1", "--topics", "/vessel/pose", "/vessel/twist", "/clock",
                              *[f"/vessel/points/{p}/imu" for p in ("P1_main_crane_rest", "P2_aux_crane_rest",
                                                                     "P3_fwd_jacking_guide", "P4_aft_jacking_guide",

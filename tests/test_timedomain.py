@@ -144,14 +144,15 @@ def test_linear_irregular_statistics_match_spectral(wtiv):
     """Deterministic amplitudes on the FFT grid of the run: the realised variance of the response
     is the sum over components, so sigma from a 3 h run matches the frequency-domain sigma within
     3 % (start-up transient, RAO and forcing interpolation on different grids)."""
-    from vtwin.response import SeaState, sea_state_response
+    from vtwin.response import WaveSpectrum
+    from vtwin.seakeeping import sea_state_response
 
     hs, tp, beta_deg = 3.0, 10.0, 120.0
     dur = 3 * 3600.0
     wf = WaveField.from_spectrum(lambda w: jonswap(w, hs, tp, 3.3), math.radians(beta_deg), seed=11,
                                  omega_min=0.1, omega_max=2.0, method="fft", duration_s=dur)
     res = wtiv.simulate(wf, SimulationOptions(duration_s=dur, dt_s=0.1, ramp_s=60.0))
-    sea = SeaState.jonswap(hs, tp, 3.3, beta_deg)
+    sea = WaveSpectrum.jonswap(hs, tp, 3.3, beta_deg)
     fd = sea_state_response(wtiv.model, wtiv.ds, sea)
     sel = res.t > 300
     for i, name, scale in ((2, "heave_m", 1.0), (3, "roll_deg", 180 / math.pi), (4, "pitch_deg", 180 / math.pi)):

@@ -11,7 +11,7 @@ from vtwin.cli import main
 from vtwin.criteria import CriteriaSet, Criterion, OperationMode, load_criteria
 from vtwin.model import build_model, load_database
 from vtwin.operability import predict
-from vtwin.validation_ops import limiting_hs, limiting_sea_state
+from vtwin.limits import limiting_hs, limiting_sea_state
 
 TP, GAMMA = 8.2, 1.0  # the paper's Table 3 sea state
 HEADINGS = tuple(range(0, 360, 30))  # a coarser grid than the page's: these tests are about the solver

@@ -12,7 +12,6 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*")),
-        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -25,6 +24,5 @@ setup(
         "recorder = vessel_sim.recorder_node:main",
         "replay = vessel_sim.replay:main",
         "viewer = vessel_sim.viewer_node:main",
-        "vtwin = vessel_sim.cli:main",
     ]},
 )

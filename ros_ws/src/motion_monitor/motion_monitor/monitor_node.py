@@ -34,7 +34,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from vessel_sim import topics as T
-from vtwin.report import json_clean
+from vtwin.jsonsafe import json_safe
 from vtwin.waves import trial_heading_deg
 from vessel_sim.recording import decode_stamped, rpy_from_quaternion
 from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, run, steady_clock, text_param
@@ -404,7 +404,7 @@ class MotionMonitorNode(Node):
         arr.status.append(inp)
         self.pub_diag.publish(arr)
         self.last_report = rep
-        self.pub_op.publish(String(data=json.dumps(json_clean(self._operability(rep, worst, now, dead or late)),
+        self.pub_op.publish(String(data=json.dumps(json_safe(self._operability(rep, worst, now, dead or late)),
                                                    allow_nan=False)))
 
     # ------------------------------------------------------------------ operability

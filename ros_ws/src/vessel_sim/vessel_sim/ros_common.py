@@ -24,7 +24,7 @@ DATA = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000, reliability=Relia
                   durability=DurabilityPolicy.VOLATILE)
 
 LATCHED_TOPICS = ("/vessel/description", "/trial")
-READY = "ready:"  # a node logs a line starting with this once its subscriptions exist (vessel_sim.launcher)
+READY = "ready:"  # a node logs a line starting with this once its subscriptions exist (vtwin_bringup.launcher)
 
 
 def msg_class(typename: str):

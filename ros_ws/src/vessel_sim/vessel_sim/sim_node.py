@@ -20,13 +20,14 @@ import time
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from vtwin.live import LiveTwin, SeaStateSetting
+from vtwin.live import LiveTwin
+from vtwin.sea_state import RANGES, SeaStateSetting
 
 from . import topics as T
 from .recording import encode_samples, string_message, trial_json
 from .ros_common import DATA, LATCHED, READY, float_param, int_param, msg_class, run, steady_clock, text_param
 
-SEA_PARAMS = ("kind", "hs_m", "tp_s", "gamma", "heading_deg", "seed", "amplitude_m", "period_s", "n_components")
+SEA_PARAMS = ("kind", *RANGES)  # the sea-state parameters: kind, then every ranged value of SeaStateSetting
 _NS = 1_000_000_000
 
 
@@ -39,15 +40,10 @@ class VesselSimNode(Node):
         p = self.declare_parameter
         p("vessel", "wtiv", text_param("built-in vessel name or vessel file path", read_only=True))
         p("kind", d.kind, text_param("sea state kind: irregular (JONSWAP), regular or calm"))
-        p("hs_m", d.hs_m, float_param("significant wave height, m", 0.0, 20.0))
-        p("tp_s", d.tp_s, float_param("spectral peak period, s", 2.0, 30.0))
-        p("gamma", d.gamma, float_param("JONSWAP peak enhancement factor", 1.0, 10.0))
-        p("heading_deg", d.heading_deg,
-          float_param("wave heading, deg: going towards, from the bow towards port (180 head seas)", 0.0, 360.0))
-        p("seed", d.seed, int_param("random phases of the irregular sea", 0, 2**31 - 1))
-        p("amplitude_m", d.amplitude_m, float_param("regular wave amplitude, m", 0.0, 20.0))
-        p("period_s", d.period_s, float_param("regular wave period, s", 1.0, 60.0))
-        p("n_components", d.n_components, int_param("wave components of the irregular sea", 10, 5000))
+        for name in SEA_PARAMS[1:]:  # ranges and descriptions: vtwin.sea_state.RANGES (one table)
+            lo, hi, what = RANGES[name]
+            default = getattr(d, name)
+            p(name, default, int_param(what, lo, hi) if isinstance(default, int) else float_param(what, lo, hi))
         p("rate_hz", 20.0, float_param("publication rate of every topic, Hz", 1.0, 200.0, read_only=True))
         p("real_time_factor", 1.0, float_param("simulated s per wall s (0: as fast as possible)", 0.0, 1000.0))
         p("nonlinear", False, text_param("nonlinear hydrostatics and Froude-Krylov (slower); false: as the vessel "

@@ -19,15 +19,16 @@ import numpy as np
 
 from . import DOF_NAMES
 from .errors import VtwinError
+from .sea_state import DEFAULT as DEFAULT_SEA
 
 LOG = logging.getLogger("vtwin")
 
 
 def _emit(args, payload: dict, text: str):
     if getattr(args, "json", False):
-        from .report import json_clean
+        from .jsonsafe import json_safe
 
-        json.dump(json_clean(payload), sys.stdout, indent=1, allow_nan=False)
+        json.dump(json_safe(payload), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write("\n")
     else:
         print(text)
@@ -208,9 +209,9 @@ def cmd_rao(args):
 
 
 def sea_state_from_args(args, heading_deg):
-    from .response import SeaState
+    from .response import WaveSpectrum
 
-    return SeaState.jonswap(args.hs_m, args.tp_s, args.gamma, heading_deg, spreading_s=args.spreading_s,
+    return WaveSpectrum.jonswap(args.hs_m, args.tp_s, args.gamma, heading_deg, spreading_s=args.spreading_s,
                             n_directions=args.n_directions)
 
 
@@ -219,7 +220,7 @@ def _pick(st: dict) -> dict:
 
 
 def cmd_response(args):
-    from .response import sea_state_response
+    from .seakeeping import sea_state_response
 
     model, ds = _model_and_db(args.vessel)
     sea = sea_state_from_args(args, args.heading_deg)
@@ -309,7 +310,8 @@ def cmd_import_wamit(args):
 
 
 def _waves_from_args(args, model, ds):
-    from .live import SeaStateSetting, waves_for
+    from .live import waves_for
+    from .sea_state import SeaStateSetting
 
     if args.regular_amplitude_m is not None:
         if args.regular_period_s is None:
@@ -361,10 +363,11 @@ def cmd_simulate(args):
         trial.update(amplitude_m=args.regular_amplitude_m, period_s=args.regular_period_s)
     writer = None
     if args.out:
-        from vessel_sim.twin_recording import recording_sink  # the ROS adapter: writes rosbag2 MCAP
-
-        writer, sink = recording_sink(args.out, model, waves, trial, overwrite=args.overwrite,
-                                      ramp_s=args.ramp_s)
+        if getattr(args, "recording_sink", None) is None:  # the core imports no adapter package
+            raise VtwinError("simulate --out writes a rosbag2 recording, which the ROS adapter does: run it as "
+                             "./vtwin simulate ... (vtwin_bringup.cli), or drop --out and keep --result")
+        writer, sink = args.recording_sink(args.out, model, waves, trial, overwrite=args.overwrite,
+                                           ramp_s=args.ramp_s)
     else:
         sink = None
     try:
@@ -456,7 +459,7 @@ def _cmd_limits(args, model, ds, crit):
         from .scatter import load_scatter
 
         sc = load_scatter(args.scatter)
-    gamma = args.gamma if args.gamma is not None else (float(sc.gamma) if sc is not None else 3.3)
+    gamma = args.gamma if args.gamma is not None else (float(sc.gamma) if sc is not None else DEFAULT_SEA.gamma)
     if args.tp_grid_s:
         tps = args.tp_grid_s
     elif sc is not None:  # the table's columns that hold sea states
@@ -517,7 +520,7 @@ def cmd_operability(args):
         raise ValueError("give --hs-m and --tp-s (utilisation in one sea state) or --mode MODE (limiting Hs "
                          "per Tp and heading, with --scatter for the operability)")
     if args.gamma is None:
-        args.gamma = 3.3
+        args.gamma = DEFAULT_SEA.gamma
     pred = predict(model, ds, crit, hs_m=args.hs_m, tp_s=args.tp_s, gamma=args.gamma,
                    spreading_s=args.spreading_s, exposure_s=args.duration_h * 3600.0,
                    current_heading_deg=args.heading_deg)
@@ -536,7 +539,7 @@ def cmd_operability(args):
 
 
 # ----------------------------------------------------------------------------- parser
-def _sea_args(p, *, hs=1.8, tp=8.2, gamma=1.0):
+def _sea_args(p, *, hs=DEFAULT_SEA.hs_m, tp=DEFAULT_SEA.tp_s, gamma=DEFAULT_SEA.gamma):
     p.add_argument("--hs-m", type=float, default=hs, help=f"significant wave height, m (default {hs})")
     p.add_argument("--tp-s", type=float, default=tp, help=f"peak period, s (default {tp})")
     p.add_argument("--gamma", type=float, default=gamma, help=f"JONSWAP peak enhancement (default {gamma})")
@@ -625,10 +628,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate", help="time-domain run (Cummins; optional nonlinear hydrostatics/Froude-Krylov)")
     p.add_argument("vessel")
-    p.add_argument("--hs-m", type=float, default=2.0, help="JONSWAP Hs, m (0: calm water; default 2)")
-    p.add_argument("--tp-s", type=float, default=8.5, help="peak period, s (default 8.5)")
-    p.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement (default 3.3)")
-    p.add_argument("--heading-deg", type=float, default=90.0, help="wave heading, deg (going towards; default 90)")
+    d = DEFAULT_SEA
+    p.add_argument("--hs-m", type=float, default=d.hs_m, help=f"JONSWAP Hs, m (0: calm water; default {d.hs_m:g})")
+    p.add_argument("--tp-s", type=float, default=d.tp_s, help=f"peak period, s (default {d.tp_s:g})")
+    p.add_argument("--gamma", type=float, default=d.gamma, help=f"JONSWAP peak enhancement (default {d.gamma:g})")
+    p.add_argument("--heading-deg", type=float, default=d.heading_deg,
+                   help=f"wave heading, deg (going towards; default {d.heading_deg:g})")
     p.add_argument("--regular-amplitude-m", type=float, help="regular waves of this amplitude instead of JONSWAP")
     p.add_argument("--regular-period-s", type=float)
     p.add_argument("--duration-s", type=float, default=1200.0)
@@ -676,7 +681,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--hs-m", type=float, help="JONSWAP significant wave height, m (utilisation in one sea state)")
     p.add_argument("--tp-s", type=float, help="peak period, s (utilisation in one sea state)")
     p.add_argument("--gamma", type=float, default=None,
-                   help="JONSWAP peak enhancement (default 3.3; with --scatter the table's)")
+                   help=f"JONSWAP peak enhancement (default {DEFAULT_SEA.gamma:g}; with --scatter the table's)")
     p.add_argument("--mode", help="operation mode: limiting Hs per Tp and heading, governing criterion")
     p.add_argument("--scatter", help="with --mode: wave scatter diagram (scatter/1 YAML or CSV, or a built-in name "
                                      "such as north_atlantic_iacs34) for the operability in %% of time")
@@ -695,8 +700,12 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def main(argv=None) -> int:
+def main(argv=None, *, recording_sink=None) -> int:
+    """The core's commands.  ``recording_sink``: the adapter's recording writer for ``simulate --out``
+    (``vessel_sim.twin_recording.recording_sink``), given by the command line at the top
+    (:mod:`vtwin_bringup.cli`): the core imports no adapter package."""
     args = build_parser().parse_args(argv)
+    args.recording_sink = recording_sink
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="vtwin: %(levelname)s: %(message)s")
     try:

@@ -74,6 +74,7 @@ from scipy import optimize
 from scipy.integrate import solve_ivp
 
 from .errors import VtwinError
+from .jsonsafe import json_safe
 
 __all__ = [
     "DecayAnalysis",
@@ -95,23 +96,6 @@ class DecayAnalysisError(VtwinError):
 
 # --------------------------------------------------------------------------- results
 
-def _jsonable(v):
-    """Plain-Python, JSON-safe copy (NaN/inf -> None, numpy scalars and arrays -> Python)."""
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        return v if math.isfinite(v) else None
-    if hasattr(v, "as_dict"):
-        return v.as_dict()
-    return v
-
 
 @dataclass(frozen=True)
 class DecayPeak:
@@ -132,7 +116,7 @@ class DecayPeak:
     amplitude: float
 
     def as_dict(self) -> dict:
-        return _jsonable({"t_s": self.t_s, "value": self.value, "amplitude": self.amplitude})
+        return json_safe({"t_s": self.t_s, "value": self.value, "amplitude": self.amplitude})
 
 
 @dataclass(frozen=True)
@@ -175,7 +159,7 @@ class QuadraticDampingFit:
     b2_se: float | None = None
 
     def as_dict(self) -> dict:
-        return _jsonable(dict(self.__dict__))
+        return json_safe(dict(self.__dict__))
 
 
 @dataclass(frozen=True)
@@ -241,7 +225,7 @@ class DecayODEFit:
     b2_se: float | None = None
 
     def as_dict(self) -> dict:
-        return _jsonable(dict(self.__dict__))
+        return json_safe(dict(self.__dict__))
 
 
 @dataclass(frozen=True)
@@ -318,7 +302,7 @@ class DecayAnalysis:
         d["peaks"] = [p.as_dict() for p in self.peaks]
         d["quadratic_fit"] = self.quadratic_fit.as_dict()
         d["ode_fit"] = None if self.ode_fit is None else self.ode_fit.as_dict()
-        return _jsonable(d)
+        return json_safe(d)
 
 
 # --------------------------------------------------------------------------- extremes

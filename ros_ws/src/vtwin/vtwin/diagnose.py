@@ -61,7 +61,7 @@ import numpy as np
 import yaml
 
 from . import DOF_NAMES
-from .decay import _jsonable
+from .jsonsafe import json_safe
 from .effects import EFFECT_IDS, LIBRARY, EffectError, apply_effect
 from .errors import VtwinError
 from .locate import LocateResult, TrialData, _wave_band, _wave_probe, locate, recorded_channels, replay_twin
@@ -1209,7 +1209,7 @@ class Candidate:
         if self.sd_sources:
             out["uncertainty_sources"] = self.sd_sources
             out["resolution"] = self.resolution()
-        return _jsonable(out)
+        return json_safe(out)
 
 
 @dataclass
@@ -1238,7 +1238,7 @@ class Diagnosis:
         return [c.effect for c in self.selected]
 
     def to_report(self, *, updated_twin: str | None) -> dict:
-        return _jsonable({
+        return json_safe({
             "schema": SCHEMA,
             "mismatches": [m.to_json() for m in self.mismatches],
             "candidates": [c.to_json() for c in self.candidates],

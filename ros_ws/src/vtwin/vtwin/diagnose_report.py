@@ -24,7 +24,7 @@ import yaml
 from . import DOF_NAMES
 from .errors import VtwinError
 from .clocks import correct_clock_slips
-from .diagnose import _jsonable
+from .jsonsafe import json_safe
 from .locate import TrialData
 
 __all__ = ["prepare_trials", "trim_at_release", "froude_to_full_scale", "sindy_comparison", "write_outputs",
@@ -334,13 +334,13 @@ def write_outputs(diag, trials: list, out_dir, *, twin_label: str, sindy: dict |
         twin_path = out / f"{name}_diagnosed.yaml"
         doc = json.loads(json.dumps(diag.updated_doc))
         header = (f"# written by vtwin diagnose: {twin_label} with {', '.join(diag.selected_effects)} added\n"
-                  f"# ({'; '.join(c.label + ': ' + json.dumps(_jsonable(c.parameters)) for c in diag.selected)})\n")
+                  f"# ({'; '.join(c.label + ': ' + json.dumps(json_safe(c.parameters)) for c in diag.selected)})\n")
         twin_path.write_text(header + yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
     report = diag.to_report(updated_twin=str(twin_path) if twin_path else None)
     report["twin"] = twin_label
     report["trials"] = [t.name for t in trials]
     if sindy is not None:
-        report["baseline_sindy"] = _jsonable(sindy)
+        report["baseline_sindy"] = json_safe(sindy)
     if extra_notes:
         report["notes"] = list(extra_notes) + report["notes"]
     files = []
@@ -351,5 +351,5 @@ def write_outputs(diag, trials: list, out_dir, *, twin_label: str, sindy: dict |
             report["notes"].append(f"plots: {e}")
     report["plots"] = [str(p) for p in files]
     path = out / "report.json"
-    path.write_text(json.dumps(_jsonable(report), indent=1), encoding="utf-8")
+    path.write_text(json.dumps(json_safe(report), indent=1), encoding="utf-8")
     return {"report": path, "updated_twin": twin_path, "plots": files}

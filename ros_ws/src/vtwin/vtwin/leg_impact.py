@@ -55,6 +55,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import VtwinError
+from .jsonsafe import json_safe
+from .sea_state import DEFAULT as DEFAULT_SEA
 
 __all__ = ["IMPACT_CHANNELS", "LegImpactError", "ImpactCoefficients", "impact_forces", "impact_coefficients", "impact_table",
            "theta_over_t_cycles", "design_theta_over_t", "spectral_theta_over_t", "spectral_impact", "record_impact"]
@@ -297,7 +299,7 @@ class ImpactEstimate:
 
     def to_json(self) -> dict:
         def lst(a):
-            return [float(x) if math.isfinite(float(x)) else None for x in np.atleast_1d(a)]
+            return json_safe(np.atleast_1d(np.asarray(a, float)))
         return {"source": self.source, "exposure_s": self.exposure_s,
                 "headings_deg": lst(self.headings_deg),
                 "theta_over_t_per_s": {k: lst(v) for k, v in self.theta_over_t.items()},
@@ -305,28 +307,28 @@ class ImpactEstimate:
                 "coefficients": self.coefficients.to_json(), **self.extra}
 
 
-def spectral_impact(model, ds, *, hs_m: float, tp_s: float, gamma: float = 3.3, headings_deg=range(0, 360, 15),
-                    exposure_s: float = 3 * 3600.0, site_water_depth_m: float | None = None) -> ImpactEstimate:
+def spectral_impact(model, ds, *, hs_m: float, tp_s: float, gamma: float = DEFAULT_SEA.gamma,
+                    headings_deg=range(0, 360, 15), exposure_s: float = 3 * 3600.0,
+                    site_water_depth_m: float | None = None) -> ImpactEstimate:
     """Design leg impact per wave heading in a long-crested JONSWAP sea state (linear twin).
 
     The roll and pitch rate spectra ``w^2 |RAO|^2 S`` give, per heading, the most probable maximum rate in
     ``exposure_s`` (:func:`design_theta_over_t`) and through :func:`impact_coefficients` the forces.
     Quadratic roll damping is linearised per heading (as :func:`vtwin.operability.predict` does).
     """
-    from .operability import _needs_iteration
-    from .response import SeaState, compute_rao
+    from .response import WaveSpectrum, compute_rao, needs_linearisation
 
     coef = impact_coefficients(model, ds, site_water_depth_m=site_water_depth_m)
     heads = np.asarray([float(h) for h in headings_deg], float)
     lo, hi = float(ds.omega.min()), float(ds.omega.max())
     tor = {"roll": np.zeros(heads.size), "pitch": np.zeros(heads.size)}
     for j, hd in enumerate(heads):
-        sea = SeaState.jonswap(hs_m, tp_s, gamma, hd)
+        sea = WaveSpectrum.jonswap(hs_m, tp_s, gamma, hd)
         keep = (sea.omega >= lo) & (sea.omega <= hi)
         om, s = sea.omega[keep], sea.spectrum[keep]
-        sea_in = SeaState(om, s, sea.heading, sea.directions, sea.weights, sea.label)
+        sea_in = WaveSpectrum(om, s, sea.heading, sea.directions, sea.weights, sea.label)
         rao = compute_rao(model, ds, headings=[math.radians(hd)], omega=om,
-                          sea_state=sea_in if _needs_iteration(model, "constant") else None)
+                          sea_state=sea_in if needs_linearisation(model, "constant") else None)
         for name, i in (("roll", 3), ("pitch", 4)):
             tor[name][j] = spectral_theta_over_t(om, om ** 2 * np.abs(rao.xi[0, :, i]) ** 2 * s, exposure_s)
     forces = impact_table(coef, tor)

@@ -6,8 +6,11 @@ transit and DP jack-up, 2.5 m DP jack-down).  Here, for one operation mode of a 
 * :func:`limiting_hs_table` -- for every peak period Tp and relative wave heading, the significant wave
   height at which the mode's largest utilisation (every criterion of the mode: accelerations at each
   point, roll, pitch, MSI, leg impact, relative elevation) reaches 1, and the criterion that governs
-  there (the root finding of :func:`vtwin.validation_ops.limiting_sea_state`, one heading at a time,
-  long-crested JONSWAP seas);
+  there (the root finding of :func:`limiting_sea_state`, one heading at a time, long-crested JONSWAP
+  seas);
+* :func:`limiting_sea_state` / :func:`limiting_hs` -- the significant wave height at which an operation
+  mode's utilisation (:func:`vtwin.operability.predict`) reaches 1 for a given peak period, at the best
+  heading, the worst heading or a given heading, with the governing criterion;
 * :func:`scatter_operability` -- with a wave scatter diagram (:mod:`vtwin.scatter`), the percentage of
   time the operation is possible per heading (the limit interpolated in Tp between the table's
   columns), at the best heading of each sea state (the vessel turned to the weather) and at the
@@ -17,6 +20,14 @@ transit and DP jack-up, 2.5 m DP jack-down).  Here, for one operation mode of a 
 For a linear mode (rms / significant / max_abs criteria of a linearly damped vessel) the utilisation
 is proportional to Hs, so the limiting Hs scales exactly with the criterion's limit; MSI, MII and the
 immersion probabilities are not proportional and are solved as they are.
+
+Root finding.  The utilisation of a mode is a monotonic, continuous function u(Hs) with u(0) = 0 (every
+statistic of a linear response, and the MSI and MII derived from them, vanishes in calm water).  For
+rms / significant / max_abs criteria and linear damping u is exactly proportional to Hs; MSI and MII are
+not.  :func:`limiting_sea_state` therefore brackets the root of u(Hs) - 1 in [0, hs_max] and shrinks the
+bracket (regula falsi with the Illinois modification, and a bisection step whenever a step did not halve
+the bracket), never assuming proportionality: proportional modes converge in one step, the others in a
+few.
 
 Headings: the project's relative wave direction (waves travel towards it, from the bow towards port;
 180 deg head seas, 90 deg waves from starboard; ``docs/conventions.md``).
@@ -31,12 +42,209 @@ from pathlib import Path
 import numpy as np
 
 from .criteria import CriteriaSet
+from .operability import predict
+from .sea_state import DEFAULT as DEFAULT_SEA
 
-__all__ = ["LimitTable", "limiting_hs_table", "scatter_operability", "plot_limits", "DEFAULT_TP_GRID_S",
+__all__ = ["HsLimit", "limiting_sea_state", "limiting_hs", "LimitTable", "limiting_hs_table", "scatter_operability", "plot_limits", "DEFAULT_TP_GRID_S",
            "DEFAULT_HEADINGS_DEG"]
 
 DEFAULT_TP_GRID_S = (5.0, 6.0, 7.0, 8.2, 9.0, 10.0, 11.0, 12.0, 14.0, 16.0)
 DEFAULT_HEADINGS_DEG = tuple(float(h) for h in range(0, 360, 15))
+HEADINGS_DEG = DEFAULT_HEADINGS_DEG
+HS_MAX_M = 15.0  # upper end of the limiting-Hs search, m
+TOL = 0.01  # tolerance on the utilisation at the limit
+G = 9.80665
+
+
+# ----------------------------------------------------------------------------- limiting Hs
+@dataclass
+class HsLimit:
+    """Result of :func:`limiting_sea_state`.
+
+    Attributes
+    ----------
+    mode : operation mode id
+    tp_s, gamma : JONSWAP peak period (s) and peak enhancement
+    heading : "best", "worst" or the heading (deg) asked for
+    hs_m : limiting significant wave height, m (None: utilisation below 1 up to ``hs_max_m``)
+    utilisation : the mode's utilisation at ``hs_m`` (within ``tol`` of 1), or at ``hs_max_m`` when None
+    heading_deg : the heading giving that utilisation (best / worst heading of the grid, or the one asked)
+    criterion, location : the governing criterion at ``hs_m`` (at ``hs_max_m`` when ``hs_m`` is None)
+    statistic : its statistic (``rms``, ``msi_ohanlon``, ...)
+    hs_max_m, tol : search range (m) and utilisation tolerance
+    n_evaluations : calls of :func:`vtwin.operability.predict`
+    per_criterion : "id@location" -> utilisation of each of the mode's criteria at ``hs_m`` and ``heading_deg``
+    notes : the prediction's notes at the limit (e.g. wave energy outside the database)
+    """
+
+    mode: str
+    tp_s: float
+    gamma: float
+    heading: object
+    hs_m: float | None
+    utilisation: float
+    heading_deg: float
+    criterion: str | None
+    location: str | None
+    statistic: str | None
+    hs_max_m: float
+    tol: float
+    n_evaluations: int
+    per_criterion: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return {"hs_m": self.hs_m, "utilisation": self.utilisation, "heading_deg": self.heading_deg,
+                "criterion": self.criterion, "location": self.location, "statistic": self.statistic,
+                "n_evaluations": self.n_evaluations, "per_criterion": dict(self.per_criterion),
+                "steepness": steepness(self.hs_m, self.tp_s) if self.hs_m is not None else None}
+
+
+def steepness(hs_m: float, tp_s: float) -> float:
+    """Significant steepness ``Hs / (g Tp^2 / 2 pi)`` (deep-water wave length at the peak period)."""
+    return 2 * math.pi * hs_m / (G * tp_s ** 2)
+
+
+def _check_heading(heading):
+    if isinstance(heading, str):
+        if heading not in ("best", "worst"):
+            raise ValueError(f"heading must be 'best', 'worst' or a heading in deg (got {heading!r})")
+        return heading
+    try:
+        h = float(heading)
+    except (TypeError, ValueError):
+        raise ValueError(f"heading must be 'best', 'worst' or a heading in deg (got {heading!r})") from None
+    if not math.isfinite(h):
+        raise ValueError(f"heading must be a finite angle in deg (got {heading!r})")
+    return h
+
+
+def limiting_sea_state(model, ds, criteria: CriteriaSet, mode: str, *, tp_s: float, gamma: float,
+                       headings_deg=HEADINGS_DEG, heading="best", hs_max: float = HS_MAX_M, tol: float = TOL,
+                       exposure_s: float | None = None) -> HsLimit:
+    """The significant wave height at which ``mode``'s utilisation reaches 1, with its governing criterion.
+
+    Parameters
+    ----------
+    model, ds : :class:`vtwin.model.VesselModel` and its hydrodynamic database
+    criteria : criteria set holding ``mode`` (only that mode is evaluated)
+    mode : operation mode id
+    tp_s, gamma : JONSWAP peak period (s) and peak enhancement factor (long-crested)
+    headings_deg : relative wave headings, deg (going-towards, 180 head seas) of the best / worst search
+    heading : ``"best"`` (the smallest utilisation over ``headings_deg``: the heading an operator would
+        choose), ``"worst"`` (the largest) or a heading in deg (evaluated exactly, also off the grid)
+    hs_max : upper end of the search, m
+    tol : tolerance on the utilisation: the returned Hs has ``|u - 1| <= tol``
+    exposure_s : exposure for most probable maxima, s (default: :func:`vtwin.operability.predict`'s 3 h)
+
+    Returns
+    -------
+    HsLimit
+        ``hs_m`` None when the utilisation stays below 1 up to ``hs_max``.
+
+    Raises
+    ------
+    ValueError
+        Unknown mode, a mode without criteria for the vessel or without data, bad heading, tp_s, hs_max or tol.
+    """
+    heading = _check_heading(heading)
+    if mode not in criteria.modes:
+        raise ValueError(f"no operation mode {mode!r} in {criteria.path}; choose one of: "
+                         + ", ".join(criteria.modes))
+    if not hs_max > 0:
+        raise ValueError(f"hs_max must be > 0 m (got {hs_max})")
+    if not 0 < tol < 0.5:
+        raise ValueError(f"tol is a tolerance on the utilisation, 0 < tol < 0.5 (got {tol})")
+    one = CriteriaSet(modes={mode: criteria.modes[mode]}, path=criteria.path)
+    statistic = {c.id: c.statistic for c in criteria.modes[mode].criteria}
+    n_eval = 0
+
+    def evaluate(hs):
+        nonlocal n_eval
+        n_eval += 1
+        p = predict(model, ds, one, hs_m=hs, tp_s=tp_s, gamma=gamma, headings_deg=headings_deg,
+                    exposure_s=exposure_s, current_heading_deg=heading if isinstance(heading, float) else None)
+        if mode not in p.modes:
+            raise ValueError(f"mode {mode!r} has no criterion applicable to vessel {p.vessel!r}: "
+                             + "; ".join(p.notes))
+        m = p.modes[mode]
+        if heading == "best":
+            u, h = m.best_utilisation, m.best_heading_deg
+            i = int(np.argmin(np.abs(np.asarray(p.headings_deg) - h))) if math.isfinite(h) else None
+        elif heading == "worst":
+            uu = np.asarray(m.utilisation, float)
+            i = int(np.nanargmax(uu)) if np.any(np.isfinite(uu)) else None
+            u, h = (float(uu[i]), float(p.headings_deg[i])) if i is not None else (math.nan, math.nan)
+        else:
+            u, h, i = m.current_utilisation, heading, None
+        if u is None or not math.isfinite(u):
+            raise ValueError(f"mode {mode!r}: no criterion could be evaluated at Hs {hs:g} m, Tp {tp_s:g} s "
+                             f"(notes: {'; '.join(p.notes) or 'none'})")
+        if i is not None:
+            g = m.governing[i]
+            per = {f"{k[0]}@{k[1]}": float(v[i]) for k, v in m.per_criterion.items()}
+        else:
+            g = m.current_governing
+            per = {f"{r.criterion.id}@{r.location}": (float(r.utilisation) if r.utilisation is not None
+                                                      else math.nan)
+                   for r in p.current_results if r.criterion.mode == mode}
+        return float(u), float(h), g, per, list(p.notes)
+
+    def result(hs, ev):
+        u, h, g, per, notes = ev
+        return HsLimit(mode=mode, tp_s=float(tp_s), gamma=float(gamma), heading=heading,
+                       hs_m=None if hs is None else float(hs), utilisation=u, heading_deg=h,
+                       criterion=g[0] if g else None, location=g[1] if g else None,
+                       statistic=statistic.get(g[0]) if g else None, hs_max_m=float(hs_max), tol=float(tol),
+                       n_evaluations=n_eval, per_criterion=per, notes=notes)
+
+    ev_b = evaluate(float(hs_max))
+    fb = ev_b[0] - 1.0
+    if abs(fb) <= tol:
+        return result(hs_max, ev_b)
+    if fb < 0:
+        return result(None, ev_b)
+    a, fa, b = 0.0, -1.0, float(hs_max)  # u(0) = 0: calm water
+    side = 0  # which end the last step replaced (Illinois: halve the stale end's value after two in a row)
+    bisect = False
+    for _ in range(100):
+        width = b - a
+        x = 0.5 * (a + b) if bisect else b - fb * (b - a) / (fb - fa)
+        if not a < x < b:
+            x = 0.5 * (a + b)
+        ev = evaluate(x)
+        fx = ev[0] - 1.0
+        if abs(fx) <= tol:
+            return result(x, ev)
+        if fx < 0:
+            a, fa = x, fx
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = x, fx
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        bisect = (b - a) > 0.5 * width
+        if b - a <= 1e-9 * hs_max:  # a jump across 1 (not expected for continuous statistics)
+            break
+    return result(b, evaluate(b))  # the smallest Hs found with u >= 1
+
+
+def limiting_hs(model, ds, criteria: CriteriaSet, mode: str, *, tp_s: float, gamma: float,
+                headings_deg=HEADINGS_DEG, heading="best", hs_max: float = HS_MAX_M,
+                tol: float = TOL) -> float | None:
+    """Significant wave height (m) at which ``mode``'s largest utilisation reaches 1 for a given Tp.
+
+    ``heading``: ``"best"`` (the best heading's utilisation), ``"worst"`` (the largest over
+    ``headings_deg``) or a heading in deg.  The returned Hs has ``|u - 1| <= tol``; None when u < 1 up to
+    ``hs_max`` (m).  Bracketed root finding on Hs with :func:`vtwin.operability.predict` (module
+    docstring); :func:`limiting_sea_state` has the arguments' details and also returns the governing
+    criterion.
+    """
+    return limiting_sea_state(model, ds, criteria, mode, tp_s=tp_s, gamma=gamma, headings_deg=headings_deg,
+                              heading=heading, hs_max=hs_max, tol=tol).hs_m
 
 
 @dataclass
@@ -105,7 +313,7 @@ class LimitTable:
 
 
 def limiting_hs_table(model, ds, criteria: CriteriaSet, mode: str, *, tp_grid_s=DEFAULT_TP_GRID_S,
-                      headings_deg=DEFAULT_HEADINGS_DEG, gamma: float = 3.3, hs_max: float = 15.0,
+                      headings_deg=DEFAULT_HEADINGS_DEG, gamma: float = DEFAULT_SEA.gamma, hs_max: float = 15.0,
                       tol: float = 0.01, exposure_s: float | None = None) -> LimitTable:
     """Limiting Hs of ``mode`` for every Tp of ``tp_grid_s`` and heading of ``headings_deg``.
 
@@ -116,7 +324,7 @@ def limiting_hs_table(model, ds, criteria: CriteriaSet, mode: str, *, tp_grid_s=
     tp_grid_s : peak periods, s (> 0)
     headings_deg : relative wave headings, deg
     gamma : JONSWAP peak enhancement (1: Pierson-Moskowitz)
-    hs_max, tol : search range, m, and tolerance on the utilisation (:func:`vtwin.validation_ops.limiting_sea_state`)
+    hs_max, tol : search range, m, and tolerance on the utilisation (:func:`limiting_sea_state`)
     exposure_s : exposure of the most probable maxima, s (default 3 h)
 
     Raises
@@ -124,8 +332,6 @@ def limiting_hs_table(model, ds, criteria: CriteriaSet, mode: str, *, tp_grid_s=
     ValueError
         Unknown mode (the message lists the modes), a mode with no criterion for this vessel, bad grids.
     """
-    from .validation_ops import limiting_sea_state
-
     tps = np.asarray([float(t) for t in tp_grid_s], float)
     heads = np.asarray([float(h) for h in headings_deg], float)
     if tps.size == 0 or np.any(~(tps > 0)):

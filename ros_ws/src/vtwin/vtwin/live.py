@@ -21,62 +21,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .relative_motion import relative_elevation_series
+from .sea_state import SeaStateSetting
 from .timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, wave_ramp
 from .waves import WaveField
 
-__all__ = ["SeaStateSetting", "Samples", "LiveTwin", "schema_samples", "waves_for", "watch_point_xy"]
+__all__ = ["Samples", "LiveTwin", "schema_samples", "waves_for", "watch_point_xy"]
 
-SEA_KINDS = ("irregular", "regular", "calm")
 UNLIMITED_S = 1.0e7  # run length of an "unlimited" live run (115 days); jittered waves do not repeat
-
-
-@dataclass(frozen=True)
-class SeaStateSetting:
-    """The sea state a live run is driven by (boundary units in the names).
-
-    kind : "irregular" (JONSWAP hs_m, tp_s, gamma), "regular" (amplitude_m, period_s) or "calm"
-    heading_deg : wave heading, project convention (going towards, from the bow towards port)
-    seed : phases of the irregular realisation
-    n_components : jittered components of the irregular realisation (they never repeat)
-    """
-
-    kind: str = "irregular"
-    hs_m: float = 1.8
-    tp_s: float = 8.2
-    gamma: float = 3.3
-    heading_deg: float = 135.0
-    seed: int = 1
-    amplitude_m: float = 1.0
-    period_s: float = 8.0
-    n_components: int = 200
-
-    def validate(self) -> "SeaStateSetting":
-        if self.kind not in SEA_KINDS:
-            raise ValueError(f"sea state kind {self.kind!r} is not one of {', '.join(SEA_KINDS)}")
-        checks = {"irregular": (("hs_m", self.hs_m, 0.0, 30.0), ("tp_s", self.tp_s, 1.0, 40.0),
-                                ("gamma", self.gamma, 1.0, 20.0)),
-                  "regular": (("amplitude_m", self.amplitude_m, 0.0, 20.0), ("period_s", self.period_s, 1.0, 60.0)),
-                  "calm": ()}[self.kind]
-        for name, v, lo, hi in checks:
-            if not (math.isfinite(v) and lo <= v <= hi):
-                raise ValueError(f"{name} = {v} is outside [{lo}, {hi}]")
-        if not math.isfinite(self.heading_deg):
-            raise ValueError("heading_deg must be finite")
-        if self.n_components < 10:
-            raise ValueError(f"n_components = {self.n_components}: need at least 10 for an irregular sea")
-        return self
-
-    def trial(self) -> dict:
-        """The /trial JSON of this setting."""
-        d = {"kind": self.kind if self.kind != "calm" else "live", "heading_deg": self.heading_deg,
-             "heading_convention": "going_towards"}
-        if self.kind == "irregular":
-            d.update(hs_m=self.hs_m, tp_s=self.tp_s, gamma=self.gamma, seed=self.seed, spectrum="jonswap")
-        elif self.kind == "regular":
-            d.update(amplitude_m=self.amplitude_m, period_s=self.period_s, hs_m=0.0)
-        else:
-            d.update(hs_m=0.0)
-        return d
 
 
 def waves_for(model, ds, s: SeaStateSetting, *, method: str = "jittered",

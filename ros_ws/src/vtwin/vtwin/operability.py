@@ -16,7 +16,7 @@ travel *towards*, measured from the bow towards port: 180 deg head seas, 0 follo
 
 Spectral channel statistics (one-sided response spectra ``S_x = sum_k w_k |H_k|^2 S_eta`` over the
 spreading components k, on the sea state's frequency grid inside the database range -- the grid
-:func:`vtwin.response.sea_state_response` uses):
+:func:`vtwin.seakeeping.sea_state_response` uses):
 
 * ``rms = sqrt(m0)``, ``mean = 0`` (linear response about the static equilibrium),
   ``tz_s = 2 pi sqrt(m0/m2)``, ``significant = 2 rms``;
@@ -40,7 +40,7 @@ spreading components k, on the sea state's frequency grid inside the database ra
 
 Quadratic (and ``eq7``) viscous damping is linearised per heading: the equivalent damping depends on
 the response, hence on the heading, so those vessels get one :func:`vtwin.response.compute_rao`
-iteration per heading (exactly what :func:`vtwin.response.sea_state_response` does for that
+iteration per heading (exactly what :func:`vtwin.seakeeping.sea_state_response` does for that
 heading); vessels with linear damping only get one call for all directions.
 """
 
@@ -56,7 +56,8 @@ from . import DOF_NAMES
 from .criteria import WATCH_CHANNELS, ChannelStatistics, CriteriaSet, evaluate_criterion, iso2631_wf
 from .errors import WaveRecordError
 from .leg_impact import IMPACT_CHANNELS as _IMPACT
-from .response import SeaState, compute_rao
+from .response import WaveSpectrum, compute_rao, needs_linearisation
+from .sea_state import DEFAULT as DEFAULT_SEA
 
 __all__ = ["ModePrediction", "OperabilityPrediction", "estimate_sea_state", "polar_plot", "predict",
            "time_to_limit", "DEFAULT_EXPOSURE_S", "VESSEL_CHANNELS", "POINT_CHANNELS"]
@@ -312,17 +313,12 @@ def _best_index(headings, utilisation, current_heading_deg=None):
     return int(cand[0])
 
 
-def _needs_iteration(model, viscous_model):
-    quad = any(b2 > 0 for b2 in model.vessel.damping.quadratic.values())
-    return quad or viscous_model == "eq7"
-
-
 def _dir_key(b):
     return round(float(np.mod(b, 2 * math.pi)), 9)
 
 
 # ----------------------------------------------------------------------------- prediction
-def predict(model, ds, criteria: CriteriaSet, *, hs_m: float, tp_s: float, gamma: float = 3.3,
+def predict(model, ds, criteria: CriteriaSet, *, hs_m: float, tp_s: float, gamma: float = DEFAULT_SEA.gamma,
             headings_deg=range(0, 360, 15), exposure_s: float | None = None, spreading_s: float = 0.0,
             current_heading_deg: float | None = None, viscous_model: str = "constant",
             n_directions: int = 15) -> OperabilityPrediction:
@@ -381,7 +377,7 @@ def predict(model, ds, criteria: CriteriaSet, *, hs_m: float, tp_s: float, gamma
 
     # the sea state per heading, on sea_state_response's grid (inside the database range)
     lo, hi = float(ds.omega.min()), float(ds.omega.max())
-    seas = [SeaState.jonswap(hs_m, tp_s, gamma, h, spreading_s=spreading_s, n_directions=n_directions)
+    seas = [WaveSpectrum.jonswap(hs_m, tp_s, gamma, h, spreading_s=spreading_s, n_directions=n_directions)
             for h in all_h]
     inside = (seas[0].omega >= lo) & (seas[0].omega <= hi)
     om = seas[0].omega[inside]
@@ -391,12 +387,12 @@ def predict(model, ds, criteria: CriteriaSet, *, hs_m: float, tp_s: float, gamma
     if frac < 0.99:
         notes.append(f"only {100 * frac:.1f} % of the wave variance lies inside the database's "
                      f"{lo:.2f}-{hi:.2f} rad/s; statistics miss the rest")
-    seas = [SeaState(om, s_eta, s.heading, s.directions, s.weights, s.label) for s in seas]
+    seas = [WaveSpectrum(om, s_eta, s.heading, s.directions, s.weights, s.label) for s in seas]
 
     # RAOs: one call for every direction (linear damping), else one linearisation per heading
     comps = [s.components() for s in seas]
     per_heading = []  # list over headings of list over components of (RAO, k)
-    if not _needs_iteration(model, viscous_model):
+    if not needs_linearisation(model, viscous_model):
         keys, dirs = {}, []
         for cs in comps:
             for b, _ in cs:

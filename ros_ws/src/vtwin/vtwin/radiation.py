@@ -134,6 +134,7 @@ from scipy.optimize import least_squares
 
 from . import DOF_NAMES
 from .errors import HydroDatabaseError, RadiationFitError
+from .jsonsafe import json_safe
 
 LOG = logging.getLogger(__name__)
 
@@ -862,8 +863,9 @@ class RadiationModel:
             "free": [n for n, f in zip(DOF_NAMES, self.free) if f],
             "fastest_pole_rad_s": float(np.max(np.abs(ev))) if ev.size else 0.0,
             "slowest_decay_rate_1_s": float(np.min(-ev.real)) if ev.size else 0.0,
-            "passivity": {"min_eig_ratio": _json_float(ratio), "at_omega_rad_s": _json_float(w_min),
-                          "scaled_min_eig_ratio": _json_float(ratio_s), "scaled_at_omega_rad_s": _json_float(w_s),
+            "passivity": {"min_eig_ratio": json_safe(float(ratio)), "at_omega_rad_s": json_safe(float(w_min)),
+                          "scaled_min_eig_ratio": json_safe(float(ratio_s)),
+                          "scaled_at_omega_rad_s": json_safe(float(w_s)),
                           "threshold": -PASSIVITY_TOL},
             "pairs": [{"dof_i": p["dof_i"], "dof_j": p["dof_j"], "order": int(p["order"]),
                        "fit_error": float(p["fit_error"]), "stable": bool(p["stable"]),
@@ -885,11 +887,6 @@ def _mark_passive_pairs(model: RadiationModel, w) -> list:
         ev = np.linalg.eigvalsh(R[:, idx][:, :, idx])
         p["passive"] = bool(ev.min() >= -PASSIVITY_TOL * max(ev.max(), 1e-300))
     return model.pairs
-
-
-def _json_float(x):
-    x = float(x)
-    return x if np.isfinite(x) else None
 
 
 def _significant_pairs(B, dA, free, threshold, warn):

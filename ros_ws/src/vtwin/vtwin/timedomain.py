@@ -587,7 +587,7 @@ class SimulationResult:
         """
         import json
 
-        from .report import json_clean
+        from .jsonsafe import json_safe
 
         pts = list(self.model.vessel.points)
         coords = {"time": self.t, "dof": list(DOF_NAMES), "axis": ["x", "y", "z"], "point": pts,
@@ -604,7 +604,7 @@ class SimulationResult:
             dv[k] = (("point", "time", "axis"), arr, u)
         ds = xr.Dataset({k: xr.Variable(dims, data, attrs={"units": u}) for k, (dims, data, u) in dv.items()},
                         coords=coords)
-        ds.attrs.update(vessel=self.model.vessel.name, info_json=json.dumps(json_clean(self.info)),
+        ds.attrs.update(vessel=self.model.vessel.name, info_json=json.dumps(json_safe(self.info)),
                         conventions="docs/conventions.md (hydro frame, REP 103 axes, going-towards headings)")
         return ds
 

@@ -16,9 +16,11 @@ import numpy as np
 
 from .hydrostatics import HydrostaticModel
 from .model import build_model, load_database
-from .report import _plt, json_clean, plot_gz
-from .response import (SeaState, compute_rao, critical_damping, natural_frequency, natural_periods,
-                       roll_damping_fractions, sea_state_response)
+from .jsonsafe import json_safe
+from .report import _plt, plot_gz
+from .response import (WaveSpectrum, compute_rao, critical_damping, natural_frequency, natural_periods,
+                       roll_damping_fractions)
+from .seakeeping import sea_state_response
 from .vessel import Well, load_vessel
 
 # ----------------------------------------------------------------------------- paper values
@@ -73,7 +75,7 @@ def _pct(a, b):
 
 
 def _sea(hs_m, tp_s, gamma, heading_deg):
-    return SeaState.jonswap(hs_m, tp_s, gamma, heading_deg)
+    return WaveSpectrum.jonswap(hs_m, tp_s, gamma, heading_deg)
 
 
 def _with_damping(model, fraction):
@@ -300,5 +302,5 @@ def write_validation(doc_path: str | Path = "docs/validation.md") -> dict:
     ld, rd = validate_dual_draft(figs)
     doc.write_text("\n".join(head + lw + ld) + "\n")
     results = {"wtiv": rw, "dual_draft": rd}
-    (figs / "validation.json").write_text(json.dumps(json_clean(results), indent=1, allow_nan=False))
+    (figs / "validation.json").write_text(json.dumps(json_safe(results), indent=1, allow_nan=False))
     return results

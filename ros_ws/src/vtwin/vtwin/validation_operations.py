@@ -29,8 +29,8 @@ from .leg_impact import impact_coefficients, record_impact, spectral_impact
 from .limits import limiting_hs_table, plot_limits, scatter_operability
 from .model import build_model, load_database
 from .relative_motion import clearance_statistics, relative_elevation_rao, static_clearance
-from .report import json_clean
-from .response import SeaState, compute_rao
+from .jsonsafe import json_safe
+from .response import WaveSpectrum, compute_rao
 from .validation_ops import PAPER_HS_LIMITS, start_page
 
 __all__ = ["write_operations_validation"]
@@ -239,7 +239,7 @@ def _relative_section(heads, L, res):
     out = {}
     spec = {}
     for h in hh:
-        sea = SeaState.jonswap(sea_kw["hs_m"], sea_kw["tp_s"], sea_kw["gamma"], h)
+        sea = WaveSpectrum.jonswap(sea_kw["hs_m"], sea_kw["tp_s"], sea_kw["gamma"], h)
         keep = (sea.omega >= float(ds.omega.min())) & (sea.omega <= float(ds.omega.max()))
         rao = compute_rao(m, ds, headings=[h * DEG], omega=sea.omega[keep])
         spec[h] = (sea.omega[keep], sea.spectrum[keep], rao)
@@ -258,7 +258,7 @@ def _relative_section(heads, L, res):
     md = build_model("dual_draft")
     dsd = load_database(md, build=False)
     names = [n for n in md.vessel.watch_points if n.startswith("sponson")]
-    sea = SeaState.jonswap(1.0, 8.5, 3.3, 90.0)
+    sea = WaveSpectrum.jonswap(1.0, 8.5, 3.3, 90.0)
     keep = (sea.omega >= float(dsd.omega.min())) & (sea.omega <= float(dsd.omega.max()))
     om, s1 = sea.omega[keep], sea.spectrum[keep]
     hs_list = (1.5, 2.0, 2.5, 3.0, 3.5, 4.5, 6.0)
@@ -277,7 +277,7 @@ def _relative_section(heads, L, res):
         worst = {True: 0.0, False: 0.0}
         worst_pc = {True: 0.0, False: 0.0}
         for h in (90.0, 270.0):
-            seah = SeaState(om, s1 * hs ** 2, h * DEG, np.array([h * DEG]), np.array([1.0]), "")
+            seah = WaveSpectrum(om, s1 * hs ** 2, h * DEG, np.array([h * DEG]), np.array([1.0]), "")
             rao = compute_rao(md, dsd, headings=[h * DEG], omega=om, sea_state=seah)
             for n in names:
                 r = md.vessel.watch_points[n]
@@ -412,5 +412,5 @@ def write_operations_validation(doc_path: str | Path = "docs/validation_operatio
     res["runtime_s"] = time.perf_counter() - t0
     L += [f"Run time {res['runtime_s']:.0f} s.", ""]
     doc.write_text("\n".join(L) + "\n")
-    (figs / "validation_operations.json").write_text(json.dumps(json_clean(res), indent=1, allow_nan=False))
+    (figs / "validation_operations.json").write_text(json.dumps(json_safe(res), indent=1, allow_nan=False))
     return res

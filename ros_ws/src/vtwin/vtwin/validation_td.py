@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from .model import build_model, load_database
-from .report import _plt, json_clean
+from .jsonsafe import json_safe
+from .report import _plt
 from .validation import WTIV_TABLE6_DAMPING, WTIV_TABLE6_ROLL_PERIOD_S, _with_damping
 from .response import compute_rao, natural_frequency, natural_periods, roll_damping_fractions
 from .spectra import jonswap
@@ -308,5 +309,5 @@ def write_timedomain_validation(doc_path: str | Path = "docs/validation_timedoma
     lw, rw = _wtiv_wells(figs, quick=quick)
     doc.write_text("\n".join(head + ld + lw) + "\n")
     results = {"dual_draft": rd, "wtiv": rw, "duration_s": duration}
-    (figs / "validation_timedomain.json").write_text(json.dumps(json_clean(results), indent=1, allow_nan=False))
+    (figs / "validation_timedomain.json").write_text(json.dumps(json_safe(results), indent=1, allow_nan=False))
     return results

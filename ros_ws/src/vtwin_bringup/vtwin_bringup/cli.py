@@ -29,7 +29,7 @@ def _to_rerun(argv) -> int:
     p.add_argument("-o", "--out", required=True, help="output .rrd file")
     p.add_argument("--max-rate-hz", type=float, default=20.0, help="downsample denser recordings to this rate")
     a = p.parse_args(argv)
-    from .viewer import to_rerun
+    from vessel_sim.viewer import to_rerun
 
     info = to_rerun(a.recording, a.out, max_rate_hz=a.max_rate_hz)
     print(f"wrote {a.out}" + (f" ({info})" if info else ""))
@@ -46,7 +46,7 @@ def _bag(argv) -> int:
     r.add_argument("recording")
     a = p.parse_args(argv)
     if a.what == "info":
-        from .recording import recording_info
+        from vessel_sim.recording import recording_info
 
         info = recording_info(a.recording)
         if a.json:
@@ -56,7 +56,7 @@ def _bag(argv) -> int:
             for t, d in info["topics"].items():
                 print(f"  {t:48s} {d['type']:36s} {d['count']}")
         return 0
-    from .bag import repair
+    from vessel_sim.bag import repair
 
     print(repair(a.recording))
     return 0
@@ -73,7 +73,7 @@ def _monitor_offline(argv) -> int:
     from vtwin.criteria import load_criteria
     from vtwin.monitor import MonitorConfig, monitor_recording
 
-    from .recording import read_recording
+    from vessel_sim.recording import read_recording
 
     rec = read_recording(a.recording)
     reps = monitor_recording(rec, load_criteria(a.criteria), MonitorConfig(window_s=a.window_s), every_s=None)
@@ -90,6 +90,13 @@ def _monitor_offline(argv) -> int:
     return 0
 
 
+def _recording_sink(*args, **kwargs):
+    """``vtwin simulate --out``'s writer (rosbag2 MCAP), imported only when a recording is asked for."""
+    from vessel_sim.twin_recording import recording_sink
+
+    return recording_sink(*args, **kwargs)
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv:
@@ -98,7 +105,7 @@ def main(argv=None) -> int:
     if cmd not in ROS_COMMANDS:
         from vtwin.cli import main as core_main
 
-        return core_main(argv)
+        return core_main(argv, recording_sink=_recording_sink)
     from vtwin.errors import VtwinError
 
     try:
@@ -107,7 +114,7 @@ def main(argv=None) -> int:
 
             return up(rest)
         if cmd == "replay":
-            from .replay import main as replay
+            from vessel_sim.replay import main as replay
 
             return replay(rest)
         if cmd == "to-rerun":
@@ -117,22 +124,22 @@ def main(argv=None) -> int:
         if cmd == "monitor-offline":
             return _monitor_offline(rest)
         if cmd == "diagnose":
-            from .diagnose_cli import main as diagnose_main
+            from vessel_sim.diagnose_cli import main as diagnose_main
 
             return diagnose_main(rest)
         if cmd == "exceedance":
-            from .exceedance_cli import main as exceedance_main
+            from vessel_sim.exceedance_cli import main as exceedance_main
 
             return exceedance_main(rest)
         if cmd == "view":
-            from .viewer_node import main as view
+            from vessel_sim.viewer_node import main as view
 
             return view(["vtwin_view", *rest])
         node_args = ["--ros-args", *rest] if rest and rest[0] != "--ros-args" else rest
         if cmd == "sim":
-            from .sim_node import main as node_main
+            from vessel_sim.sim_node import main as node_main
         elif cmd == "record":
-            from .recorder_node import main as node_main
+            from vessel_sim.recorder_node import main as node_main
         else:
             from motion_monitor.monitor_node import main as node_main
         return node_main([cmd, *node_args])

@@ -1,4 +1,4 @@
-"""Simulator + motion monitor + recorder for a full ROS 2 install (``ros2 launch vessel_sim vtwin.launch.py``).
+"""Simulator + motion monitor + recorder for a full ROS 2 install (``ros2 launch vtwin_bringup vtwin.launch.py``).
 
 The same processes ``vtwin up`` starts on the PyPI wheels, which have no ``ros2 launch``. Keep the
 loopback-only Fast DDS profile (``FASTRTPS_DEFAULT_PROFILES_FILE``, set by scripts/env.sh) unless the

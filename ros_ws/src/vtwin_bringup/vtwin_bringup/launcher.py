@@ -26,9 +26,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[4]  # repository root (ros_ws/src/vessel_sim/vessel_sim/...)
+ROOT = Path(__file__).resolve().parents[4]  # repository root (ros_ws/src/vtwin_bringup/vtwin_bringup/...)
 
-from .ros_common import READY  # nodes log a line starting with this once their subscriptions exist
+from vtwin.sea_state import DEFAULT as DEFAULT_SEA
+
+from vessel_sim.ros_common import READY  # nodes log a line starting with this once their subscriptions exist
 
 
 @dataclass
@@ -184,12 +186,13 @@ def node_env(*, domain_id: int | None, network: str) -> dict:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vtwin up", description="run simulator + monitor + recorder (+ viewer)")
     p.add_argument("--vessel", default="wtiv", help="built-in vessel name or vessel file (default wtiv)")
-    p.add_argument("--hs-m", type=float, default=1.8)
-    p.add_argument("--tp-s", type=float, default=8.2)
-    p.add_argument("--gamma", type=float, default=1.0)
-    p.add_argument("--heading-deg", type=float, default=135.0,
+    d = DEFAULT_SEA  # the simulator node's own defaults (vtwin.sea_state): vtwin up and the node alone agree
+    p.add_argument("--hs-m", type=float, default=d.hs_m)
+    p.add_argument("--tp-s", type=float, default=d.tp_s)
+    p.add_argument("--gamma", type=float, default=d.gamma)
+    p.add_argument("--heading-deg", type=float, default=d.heading_deg,
                    help="wave heading, deg (going towards, from the bow towards port; 180 head seas)")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--duration-s", type=float, default=0.0, help="simulated duration, s (0: until Ctrl-C)")
     p.add_argument("--real-time-factor", type=float, default=None,
                    help="simulated s per wall s (default 1 when live, 10 with --duration-s)")
@@ -213,7 +216,7 @@ def parser() -> argparse.ArgumentParser:
 
 def summary_from_bag(bag: Path) -> dict:
     """Last /operability and /diagnostics of a recording (for the closing summary)."""
-    from .recording import open_reader, _unpack_string, typestore
+    from vessel_sim.recording import open_reader, _unpack_string, typestore
 
     _, reader = open_reader(bag)
     ts = typestore()
@@ -353,7 +356,7 @@ def main(argv=None) -> int:
             summary = summary_from_bag(bag)
             out["summary"] = summary
             if not args.no_rrd:
-                from .viewer import to_rerun
+                from vessel_sim.viewer import to_rerun
 
                 rrd = Path(args.rrd) if args.rrd else bag.with_suffix(".rrd")
                 to_rerun(bag, rrd)
