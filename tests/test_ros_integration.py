@@ -242,6 +242,12 @@ def test_monitor_holds_samples_that_arrive_before_the_description(env):
         rclpy.shutdown()
 
 
+def rec_live_name(rec) -> str:
+    from vtwin.monitor import vessel_from_text
+
+    return vessel_from_text(rec.vessel_yaml).name
+
+
 def test_replay_equals_live(env, tmp_path):
     """The monitor computes the same window statistics from a replay as it did live."""
     from rosbags.rosbag2 import Reader
@@ -266,7 +272,8 @@ def test_replay_equals_live(env, tmp_path):
     # replay the recording (without its /diagnostics) into a fresh monitor, recording what it says
     bag2 = tmp_path / "replayed"
     rec = NodeProcess("vessel_sim.recorder_node", {"output": str(bag2), "use_sim_time": True,
-                                                   "topics": ["^/diagnostics$"]}, env, tmp_path / "recorder2.log")
+                                                   "topics": ["^/diagnostics$", "^/operability$"]}, env,
+                      tmp_path / "recorder2.log")
     mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 20.0, "use_sim_time": True, "operability": False},
                       env, tmp_path / "monitor2.log")
     try:
@@ -308,6 +315,38 @@ def test_replay_equals_live(env, tmp_path):
                 assert lvl2 == lvl, (t, name)
             compared += 1
     assert compared >= 20 * len(common[1:-2])
+    # /operability: the replayed node's documents are the core's (vtwin.advisor.replay_documents, as
+    # `vtwin monitor-offline --json` prints them) over the same recording on the node's 1 s grid
+    from vtwin.advisor import replay_documents
+    from vtwin.criteria import load_criteria
+    from vtwin.monitor import MonitorConfig, monitor_recording
+    from vtwin.sea_state import DEFAULT as DEFAULT_SEA
+    from vessel_sim.recording import read_recording
+
+    node_docs = {}
+    with Reader(bag2) as r:
+        for c, t, data in r.messages(connections=[c for c in r.connections if c.topic == "/operability"]):
+            d = json.loads(ts.deserialize_cdr(data, "std_msgs/msg/String").data)
+            node_docs.setdefault(d["stamp_ns"], d)  # the first of an instant (later: liveness repeats)
+    rec_live = read_recording(bag)
+    first = min(float(rec_live.pose[0][0]), *(float(v[0][0]) for v in rec_live.imu.values()))
+    reps = monitor_recording(rec_live, load_criteria(), MonitorConfig(window_s=20.0), every_s=1.0,
+                             t_start_s=math.floor(first) + 1.0)
+    core = {d["stamp_ns"]: d for d in replay_documents(reps, rec_live.trial, rec_live_name(rec_live),
+                                                       default_gamma=DEFAULT_SEA.gamma)}
+    same = sorted(set(node_docs) & set(core))[1:-2]
+    assert len(same) >= 20, (sorted(node_docs)[:3], sorted(core)[:3])
+    fresh = [t for t in same if not any(m["level"] == "STALE" for m in node_docs[t]["modes"].values())]
+    assert len(fresh) >= 15  # a late (busy) node publishes STALE: not comparable
+    for t in fresh:
+        a, b = node_docs[t], core[t]
+        assert a["modes"].keys() == b["modes"].keys() and a["sea_state"] == b["sea_state"], t
+        for mode in a["modes"]:
+            ma, mb = a["modes"][mode], b["modes"][mode]
+            assert (ma["go"], ma["level"], ma["governing"] is None) == (mb["go"], mb["level"], mb["governing"] is None)
+            if ma["utilisation"] is not None:
+                # the node adds samples a message at a time, the core in batches: equal to rounding
+                assert mb["utilisation"] == pytest.approx(ma["utilisation"], rel=1e-6), (t, mode)
 
 
 def test_monitor_survives_malformed_messages(env, probe, tmp_path):

@@ -34,7 +34,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from vessel_sim import topics as T
+from vtwin.advisor import OperabilityAdvisor, sea_state_source
 from vtwin.jsonsafe import json_safe
+from vtwin.sea_state import DEFAULT as DEFAULT_SEA
+from vtwin.sea_state import RANGES
 from vtwin.waves import trial_heading_deg
 from vessel_sim.recording import decode_stamped, rpy_from_quaternion
 from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, run, steady_clock, text_param
@@ -43,8 +46,6 @@ LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": Dia
           "STALE": DiagnosticStatus.STALE, "NO_DATA": DiagnosticStatus.STALE}
 MAX_CATCH_UP = 20  # evaluation instants caught up at once after the node was busy
 MAX_PENDING = 20000  # samples held before the vessel description (20 s of 50 streams at 20 Hz)
-_RANK = {"OK": 0, "WARN": 1, "ERROR": 2, "STALE": 3, "NO_DATA": 3}
-_UNITS = {"rad": "rad", "m": "m", "m/s": "m/s", "m/s2": "m/s^2", "percent": "percent", "per_min": "per_min"}
 
 
 def _num(v) -> str:
@@ -75,7 +76,8 @@ class MotionMonitorNode(Node):
         p("heading_step_deg", 15.0, float_param("heading step of the prediction, deg", 1.0, 90.0, read_only=True))
         p("trend_window_s", 1800.0, float_param("history used for the time-to-limit trend, s", 60.0, 86400.0))
         p("vessel", "", text_param("vessel (name or file) to use until /vessel/description arrives", read_only=True))
-        p("default_gamma", 3.3, float_param("JONSWAP gamma for a sea state estimated from the probes", 1.0, 10.0))
+        p("default_gamma", DEFAULT_SEA.gamma, float_param("JONSWAP gamma where the trial states none or the sea state "
+                                                          "is estimated from the probes", *RANGES["gamma"][:2]))
         gp = self.get_parameter
         import vtwin.operability  # noqa: F401 -- imported now, not during the first evaluation (seconds of imports)
         from vtwin.criteria import load_criteria
@@ -99,7 +101,7 @@ class MotionMonitorNode(Node):
         self.last_rx = None  # steady time of the last data message
         self.last_eval_t = -math.inf
         self.last_eval_wall = time.monotonic()
-        self.history: dict = {}
+        self.advisor = None  # vtwin.advisor.OperabilityAdvisor of the current vessel
         self.prediction = None
         self.prediction_key = None
         self.prediction_note = ""
@@ -135,7 +137,7 @@ class MotionMonitorNode(Node):
         v = vessel if vessel is not None else vessel_from_text(text)
         self.vessel, self.vessel_text = v, text
         self.monitor = MotionMonitor(v, self.criteria_all, self.config)
-        self.history.clear()
+        self.advisor = None  # a new vessel: no trend from the old one's history
         self.latest.clear()
         self.model = self.ds = None
         self.prediction = self.prediction_key = None
@@ -359,7 +361,6 @@ class MotionMonitorNode(Node):
         arr = DiagnosticArray()
         arr.header.stamp = _stamp(now)  # the time the window statistics refer to (data clock)
         hw = self.vessel.name
-        worst: dict = {}
         for r in rep.results:
             level = "STALE" if (dead or late) else r.level
             c = r.criterion
@@ -379,16 +380,6 @@ class MotionMonitorNode(Node):
                 ("age_s", _num(r.age_s)), ("statistic", c.statistic), ("channel", c.channel),
                 ("display_unit", c.unit), ("source", c.source[:300]))]
             arr.status.append(st)
-            m = worst.setdefault(r.mode, {"level": "OK", "u": None, "gov": None, "stale": False, "error": False})
-            if _RANK[level] > _RANK[m["level"]]:
-                m["level"] = level
-            if level in ("STALE", "NO_DATA"):
-                m["stale"] = True
-            if r.level == "ERROR":  # an exceedance in the window is a no-go even if another input is stale
-                m["error"] = True
-            u = r.utilisation
-            if u is not None and math.isfinite(u) and (m["u"] is None or u > m["u"]):
-                m["u"], m["gov"] = u, {"criterion": c.id, "location": r.location, "utilisation": u}
         inp = DiagnosticStatus(name="motion_monitor/input", hardware_id=hw,
                                level=DiagnosticStatus.STALE if dead else (
                                    DiagnosticStatus.WARN if (rep.malformed or self.rejected) else DiagnosticStatus.OK),
@@ -404,22 +395,10 @@ class MotionMonitorNode(Node):
         arr.status.append(inp)
         self.pub_diag.publish(arr)
         self.last_report = rep
-        self.pub_op.publish(String(data=json.dumps(json_safe(self._operability(rep, worst, now, dead or late)),
+        self.pub_op.publish(String(data=json.dumps(json_safe(self._operability(rep, now, dead or late)),
                                                    allow_nan=False)))
 
     # ------------------------------------------------------------------ operability
-    def _sea_state(self, rep):
-        tr = self.trial
-        heading = trial_heading_deg(tr)
-        if tr.get("kind") not in (None, "live", "decay") and float(tr.get("hs_m") or 0) > 0 and tr.get("tp_s"):
-            return {"hs_m": float(tr["hs_m"]), "tp_s": float(tr["tp_s"]), "gamma": float(tr.get("gamma") or 3.3),
-                    "heading_deg": heading, "source": "trial"}
-        if rep.sea_state and rep.sea_state.get("hs_m", 0) > 0:
-            return {"hs_m": float(rep.sea_state["hs_m"]), "tp_s": float(rep.sea_state["tp_s"]),
-                    "gamma": float(self.get_parameter("default_gamma").value), "heading_deg": heading,
-                    "source": "probes"}
-        return None
-
     def _start_prediction(self, sea):
         hd = sea["heading_deg"]
         key = (round(sea["hs_m"], 2), round(sea["tp_s"], 2), round(sea["gamma"], 2),
@@ -451,51 +430,19 @@ class MotionMonitorNode(Node):
         self._pred_thread = threading.Thread(target=work, daemon=True)
         self._pred_thread.start()
 
-    def _operability(self, rep, worst, now, dead) -> dict:
-        from vtwin.operability import time_to_limit
-
-        sea = self._sea_state(rep)
+    def _operability(self, rep, now, stale) -> dict:
+        """The core's advisor builds the document; the node only starts the prediction off the timer."""
+        sea = sea_state_source(self.trial, rep, default_gamma=float(self.get_parameter("default_gamma").value))
         if sea is not None and bool(self.get_parameter("operability").value):
             self._start_prediction(sea)
         with self._pred_lock:
             pr, note = self.prediction, self.prediction_note
-        pj = pr.to_json() if pr is not None else None
-        trend_w = float(self.get_parameter("trend_window_s").value)
-        modes = {}
-        for mode, m in worst.items():
-            h = self.history.setdefault(mode, deque())
-            if m["u"] is not None and not dead:
-                h.append((now, m["u"]))
-            while h and h[0][0] < now - trend_w:
-                h.popleft()
-            ttl = {"time_to_limit_s": None, "trend_per_h": None}
-            if len(h) >= 5:
-                tt = np.array([x[0] for x in h])
-                uu = np.array([x[1] for x in h])
-                if tt[-1] - tt[0] > 0:
-                    ttl = time_to_limit(tt, uu)
-            if dead:  # no input (or late): no advice from old data
-                go = None
-            elif m["error"]:  # an exceedance in the window, even if another input of the mode is stale
-                go = False
-            elif m["stale"] or rep.warming_up:
-                go = None
-            else:
-                go = True
-            entry = {"go": go, "level": "STALE" if dead else m["level"], "governing": m["gov"],
-                     "utilisation": m["u"], "time_to_limit_s": ttl.get("time_to_limit_s"),
-                     "trend_per_h": ttl.get("trend_per_h")}
-            if pj is not None and mode in pj.get("modes", {}):
-                entry["predicted"] = pj["modes"][mode]
-            modes[mode] = entry
-        out = {"schema": "operability/1", "stamp_ns": int(round(now * 1e9)), "vessel": self.vessel.name,
-               "sea_state": sea, "window_s": rep.window_s, "filled_s": rep.filled_s, "warming_up": rep.warming_up,
-               "modes": modes}
-        if note:
-            out["note"] = note
-        if pj is not None:
-            out["headings_deg"] = pj.get("headings_deg")
-        return out
+        if self.advisor is None or self.advisor.vessel_name != self.vessel.name:
+            self.advisor = OperabilityAdvisor(self.vessel.name,
+                                              trend_window_s=float(self.get_parameter("trend_window_s").value))
+        self.advisor.trend_window_s = float(self.get_parameter("trend_window_s").value)
+        return self.advisor.document(rep, now, stale=stale, sea=sea,
+                                     prediction=pr.to_json() if pr is not None else None, note=note)
 
 
 def _stamp(t_s: float):

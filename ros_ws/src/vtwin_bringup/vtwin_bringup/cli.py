@@ -62,31 +62,76 @@ def _bag(argv) -> int:
     return 0
 
 
+def _streams(rec):
+    """(t, ...) of every stream of a recording that has samples."""
+    out = [x for x in (rec.pose, getattr(rec, "twist", None)) if x is not None]
+    out += list((rec.imu or {}).values()) + list((rec.probes or {}).values())
+    return [x for x in out if len(x[0])]
+
+
+def _predictor(vessel, criteria, exposure_s):
+    """``sea -> predict(...).to_json()`` for the node's headings (every 15 deg), the model built on first use."""
+    cache = {}
+
+    def predictor(sea):
+        from vtwin.model import build_model, load_database
+        from vtwin.operability import predict
+
+        if not cache:
+            cache["m"] = build_model(vessel)
+            cache["ds"] = load_database(cache["m"], build=False)
+        return predict(cache["m"], cache["ds"], criteria, hs_m=sea["hs_m"], tp_s=sea["tp_s"], gamma=sea["gamma"],
+                       headings_deg=[15.0 * k for k in range(24)], current_heading_deg=sea["heading_deg"],
+                       exposure_s=exposure_s).to_json()
+    return predictor
+
+
 def _monitor_offline(argv) -> int:
     p = argparse.ArgumentParser(prog="vtwin monitor-offline",
-                                description="run the motion monitor over a recording without ROS (final window)")
+                                description="run the motion monitor over a recording without ROS: the final window's "
+                                            "criteria and the /operability document the live node publishes")
     p.add_argument("recording")
     p.add_argument("--window-s", type=float, default=1200.0)
     p.add_argument("--criteria", default=None)
+    p.add_argument("--every-s", type=float, default=1.0,
+                   help="evaluation period, s of data (the node's publish_period_s; the trend needs the history)")
+    p.add_argument("--no-prediction", action="store_true",
+                   help="skip the frequency-domain prediction per heading (the node's operability:=false)")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
+    from vtwin.advisor import replay_documents
     from vtwin.criteria import load_criteria
-    from vtwin.monitor import MonitorConfig, monitor_recording
+    from vtwin.monitor import MonitorConfig, monitor_recording, vessel_from_text
+    from vtwin.sea_state import DEFAULT as DEFAULT_SEA
 
     from vessel_sim.recording import read_recording
 
     rec = read_recording(a.recording)
-    reps = monitor_recording(rec, load_criteria(a.criteria), MonitorConfig(window_s=a.window_s), every_s=None)
+    crit = load_criteria(a.criteria)
+    cfg = MonitorConfig(window_s=a.window_s)
+    trend_s = 1800.0  # the node's trend_window_s: evaluations before it cannot change the last document
+    t_end = max(float(s[0][-1]) for s in _streams(rec))
+    t0 = min(float(s[0][0]) for s in _streams(rec))
+    reps = monitor_recording(rec, crit, cfg, every_s=a.every_s, t_start_s=max(t0 + a.every_s, t_end - trend_s))
     rep = reps[-1]
+    vessel = vessel_from_text(rec.vessel_yaml) if rec.vessel_yaml else None
+    predictor = None if a.no_prediction or vessel is None else _predictor(vessel, crit, cfg.window_s)
+    docs = replay_documents(reps, rec.trial or {}, vessel.name if vessel else "", default_gamma=DEFAULT_SEA.gamma,
+                            trend_window_s=trend_s, predictor=predictor)
     rows = [{"name": r.name, "level": r.level, "value": r.value, "limit": r.limit, "utilisation": r.utilisation}
             for r in rep.results]
     if a.json:
-        print(json.dumps({"t_s": rep.t_s, "filled_s": rep.filled_s, "warming_up": rep.warming_up, "results": rows},
-                         indent=1, default=str))
+        from vtwin.jsonsafe import json_safe
+
+        print(json.dumps(json_safe({"t_s": rep.t_s, "filled_s": rep.filled_s, "warming_up": rep.warming_up,
+                                    "results": rows, "operability": docs[-1]}), indent=1, allow_nan=False))
     else:
         for r in rows:
             u = r["utilisation"]
             print(f"{r['name']:70s} {r['level']:6s} {'-' if u is None else f'{u:.3f}'}")
+        for mode, m in docs[-1]["modes"].items():
+            go = {True: "GO", False: "NO-GO", None: "unknown"}[m["go"]]
+            print(f"operability {mode:30s} {go:8s} governing {(m['governing'] or {}).get('criterion', '-')}")
     return 0
 
 
