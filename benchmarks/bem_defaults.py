@@ -154,7 +154,7 @@ def run_worker(spec_path: str):
     from vtwin.model import bem_arguments, build_model
     model = build_model(spec["vessel_file"])
     args = bem_arguments(model)
-    bem._capytaine()                      # import capytaine before the baseline RSS
+    bem.import_capytaine()                      # import capytaine before the baseline RSS
     before = rss_mb()
     c0 = cpu_s()
     t0 = time.perf_counter()

@@ -73,7 +73,7 @@ def box_barge(quick: bool):
     """
     from vtwin import bem
     from vtwin.mesh import PanelMesh
-    cpt = bem._capytaine()
+    cpt = bem.import_capytaine()
     if quick:
         size, draft, res = (30.0, 8.0, 6.0), 3.0, (15, 4, 4)
     else:
@@ -87,7 +87,7 @@ def file_mesh(path: str, dz: float):
     """A mesh file read by capytaine (format from the extension), moved up by dz, PanelMesh."""
     from vtwin import bem
     from vtwin.mesh import PanelMesh
-    cpt = bem._capytaine()
+    cpt = bem.import_capytaine()
     m = cpt.load_mesh(path).merged()
     faces = [f if len(f) == 4 else [*f, f[-1]] for f in np.asarray(m.faces).tolist()]
     v = np.asarray(m.vertices) + np.array([0.0, 0.0, dz])
@@ -131,7 +131,7 @@ def worker_capytaine(case, cfg):
     from vtwin import bem
     mesh = load_case_mesh(case)
     omega, beta = np.asarray(case["omega"]), np.asarray(case["beta"])
-    bem._capytaine()
+    bem.import_capytaine()
     before = rss_mb()
     c0 = cpu_s()
     t0 = time.perf_counter()
@@ -251,7 +251,7 @@ def worker_hams(case, cfg):
 def worker_leak(case, cfg):
     """RSS after each frequency of raw capytaine with two reflection symmetries (nested matrices)."""
     from vtwin import bem
-    cpt = bem._capytaine()
+    cpt = bem.import_capytaine()
     mesh = load_case_mesh(case)
     hull = bem._to_capytaine_mesh(mesh, mesh.name).immersed_part()
     quarter = hull.clipped(origin=(0, 0, 0), normal=(0, -1, 0)).clipped(origin=(0, 0, 0), normal=(-1, 0, 0))
@@ -278,7 +278,7 @@ def worker_memory(case, cfg):
     of cfg["n_omega"] frequencies: flat in the number of frequencies if nothing accumulates."""
     from vtwin import bem
     from vtwin.mesh import PanelMesh
-    cpt = bem._capytaine()
+    cpt = bem.import_capytaine()
     m = cpt.mesh_parallelepiped(size=(100.0, 20.0, 12.0), resolution=(66, 13, 8), center=(0.0, 0.0, 0.0))
     faces = [f if len(f) == 4 else [*f, f[-1]] for f in np.asarray(m.faces).tolist()]
     mesh = PanelMesh(np.asarray(m.vertices), np.asarray(faces), name="big_barge")

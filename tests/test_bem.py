@@ -34,7 +34,7 @@ def panel_mesh(cmesh) -> PanelMesh:
 
 def box(length=20.0, beam=8.0, draft=3.0, height=6.0, resolution=(20, 8, 6), shift=(0.0, 0.0)):
     """Closed box hull, floating at ``draft``, centred on (shift[0], shift[1])."""
-    cpt = bem._capytaine()
+    cpt = bem.import_capytaine()
     m = cpt.mesh_parallelepiped(size=(length, beam, height), resolution=resolution,
                                 center=(shift[0], shift[1], height / 2 - draft), name="box")
     return panel_mesh(m)
@@ -42,7 +42,7 @@ def box(length=20.0, beam=8.0, draft=3.0, height=6.0, resolution=(20, 8, 6), shi
 
 def hemisphere_hull(radius=1.0, resolution=(20, 40)):
     """Closed sphere centred on the free surface: its immersed part is the floating hemisphere."""
-    cpt = bem._capytaine()
+    cpt = bem.import_capytaine()
     return panel_mesh(cpt.mesh_sphere(radius=radius, center=(0.0, 0.0, 0.0), resolution=resolution,
                                       name="sphere"))
 

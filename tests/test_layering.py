@@ -52,7 +52,7 @@ CORE_LAYERS = {
     "hydro": ("mesh", "hydrodb", "radiation", "hydrocheck", "bem_settings", "bem", "wamit", "vessel", "hull",
               "hydrostatics", "model", "nonlinear", "waves", "cylinder_reference"),
     "dynamics": ("response", "timedomain", "relative_motion", "leg_impact", "seakeeping", "live"),
-    "operations": ("criteria", "operability", "limits", "monitor"),
+    "operations": ("criteria", "operability", "limits", "monitor", "advisor"),
     "diagnosis": ("effects", "locate", "diagnose", "diagnose_report", "diagnose_plots", "sindy_baseline"),
     "pages": ("report", "validation", "validation_hulls", "validation_ops", "validation_td",
               "validation_operations"),

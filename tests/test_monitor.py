@@ -10,8 +10,8 @@ import pytest
 
 from vtwin.criteria import CriteriaSet, Criterion, OperationMode, iso2631_wf, load_criteria
 from vtwin.monitor import (LEVELS, MonitorConfig, MonitorConfigError, MotionMonitor, central_rate,
-                           monitor_recording, vessel_from_text, window_statistics)
-from vtwin.vessel import load_vessel
+                           monitor_recording, window_statistics)
+from vtwin.vessel import load_vessel, vessel_from_text
 
 G = 9.81  # wtiv.yaml environment.gravity_m_s2
 P1 = "P1_main_crane_rest"

@@ -174,7 +174,7 @@ def test_packing_is_byte_identical_to_serialize_cdr(frame):
         s2, _, back2 = R._decode_stamped(datas + [datas[0] + b"\x00\x00"], k, "/x")  # sizes differ: slow path
         np.testing.assert_array_equal(back2[:-1], v)
         np.testing.assert_array_equal(s2[:-1], stamps)
-    cbuf, csize = R._pack_clock(sec, nsec)
+    cbuf, csize = R.pack_clock(sec, nsec)
     for i in range(len(stamps)):
         ref_clock = M[R.CLOCK](clock=Tm(sec=int(sec[i]), nanosec=int(nsec[i])))
         assert bytes(cbuf[i * csize:(i + 1) * csize]) == bytes(TS.serialize_cdr(ref_clock, R.CLOCK))

@@ -243,7 +243,7 @@ def test_monitor_holds_samples_that_arrive_before_the_description(env):
 
 
 def rec_live_name(rec) -> str:
-    from vtwin.monitor import vessel_from_text
+    from vtwin.vessel import vessel_from_text
 
     return vessel_from_text(rec.vessel_yaml).name
 

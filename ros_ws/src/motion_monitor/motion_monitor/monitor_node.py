@@ -132,7 +132,8 @@ class MotionMonitorNode(Node):
         d[reason] = d.get(reason, 0) + 1
 
     def _set_vessel(self, text: str, *, vessel=None):
-        from vtwin.monitor import MotionMonitor, vessel_from_text
+        from vtwin.monitor import MotionMonitor
+        from vtwin.vessel import vessel_from_text
 
         v = vessel if vessel is not None else vessel_from_text(text)
         self.vessel, self.vessel_text = v, text

@@ -69,7 +69,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 from vtwin.errors import RecordingError
 
-from vessel_sim.recording import RecordingWarning, _qos_latched, typestore
+from vessel_sim.recording import RecordingWarning, qos_latched, typestore
 
 __all__ = [
     "BagWriter", "BagStats", "FileCheck", "BagCheck", "FileRepair", "RepairReport",
@@ -240,7 +240,7 @@ def default_qos(*, latched: bool = False) -> list[Qos]:
     RMW_DURATION_UNSPECIFIED (0 s), i.e. the middleware default.
     """
     if latched:
-        return _qos_latched()
+        return qos_latched()
     zero = QosTime(0, 0)
     return [Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.VOLATILE, zero, zero,
                 QosLiveliness.AUTOMATIC, zero, False)]

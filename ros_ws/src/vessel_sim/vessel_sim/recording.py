@@ -197,7 +197,7 @@ def _pack_stamped(frame_id: str, sec, nsec, values) -> tuple[memoryview, int]:
     return memoryview(a.tobytes()), dt.itemsize
 
 
-def _pack_clock(sec, nsec) -> tuple[memoryview, int]:
+def pack_clock(sec, nsec) -> tuple[memoryview, int]:
     dt = np.dtype({"names": ["enc", "sec", "nsec"], "formats": ["V4", "<i4", "<u4"], "offsets": [0, 4, 8],
                    "itemsize": 12})
     a = np.zeros(len(sec), dtype=dt)
@@ -212,7 +212,7 @@ def _pack_string(text: str) -> bytes:
     return _CDR_LE + struct.pack("<I", len(b) + 1) + b + b"\x00"
 
 
-def _unpack_string(data: bytes, topic: str) -> str:
+def unpack_string(data: bytes, topic: str) -> str:
     order = _byte_order(data, topic)
     (n,) = struct.unpack_from(order + "I", data, 4)
     if n < 1 or 8 + n > len(data):
@@ -319,7 +319,7 @@ def encode_samples(stamps_ns, *, pose6, twist6=None, imu=None, probes=None, prob
     quat = quaternion_from_rpy(rpy[:, 0], rpy[:, 1], rpy[:, 2])
     streams = []
     if with_clock:
-        streams.append((T.CLOCK, *_pack_clock(sec, nsec)))
+        streams.append((T.CLOCK, *pack_clock(sec, nsec)))
     streams.append((T.POSE, *_pack_stamped(WORLD, sec, nsec, np.hstack([pose6[:, :3], quat]))))
     if twist6 is not None:
         streams.append((T.TWIST, *_pack_stamped(WORLD, sec, nsec, np.asarray(twist6, dtype=float))))
@@ -384,19 +384,11 @@ def decode_stamped(data, n_f64: int):
     return sec * _NS + nsec, frame, struct.unpack_from(f"{order}{n_f64}d", data, off)
 
 
-def decode_string(data) -> str:
-    """Text of one serialised std_msgs/msg/String (ValueError if malformed)."""
-    try:
-        return _unpack_string(data, "message")
-    except RecordingError as exc:
-        raise ValueError(str(exc)) from None
-
-
 # --------------------------------------------------------------------------------------------
 # writer
 
 
-def _qos_latched() -> list:
+def qos_latched() -> list:
     """Reliable, transient-local, depth 1: late subscribers of ``ros2 bag play`` still get it."""
     zero = QosTime(0, 0)  # RMW_DURATION_UNSPECIFIED: the rmw default (infinite)
     return [Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, zero, zero,
@@ -538,7 +530,7 @@ class RecordingWriter:
         self._bag.open()
         ts = typestore()
         add = self._bag.add_connection
-        latched = _qos_latched()
+        latched = qos_latched()
         c_desc = add(T.DESCRIPTION, STRING, typestore=ts, offered_qos_profiles=latched)
         c_trial = add(T.TRIAL, STRING, typestore=ts, offered_qos_profiles=latched)
         self._c_clock = add(T.CLOCK, CLOCK, typestore=ts) if self.with_clock else None
@@ -917,7 +909,7 @@ def read_recording(path, *, topics=None) -> Recording:
                         streams[topic].add_all(datas)
                     elif len(datas):
                         first = datas[0].tobytes() if isinstance(datas, np.ndarray) else datas[0]
-                        strings[topic] = _unpack_string(first, topic)
+                        strings[topic] = unpack_string(first, topic)
                         extra_strings[topic] += len(datas) - 1
             else:
                 for conn, _, data in reader.messages(connections=conns):
@@ -925,7 +917,7 @@ def read_recording(path, *, topics=None) -> Recording:
                     if s is not None:
                         s.add(data)
                     elif strings[conn.topic] is None:
-                        strings[conn.topic] = _unpack_string(data, conn.topic)
+                        strings[conn.topic] = unpack_string(data, conn.topic)
                     else:
                         extra_strings[conn.topic] += 1
             decoded = {t: s.result() for t, s in streams.items()}

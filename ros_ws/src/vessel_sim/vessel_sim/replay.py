@@ -18,7 +18,7 @@ import rclpy
 from rclpy.node import Node
 
 from . import topics as T
-from .recording import _pack_clock, open_reader
+from .recording import pack_clock, open_reader
 from .ros_common import DATA, LATCHED, LATCHED_TOPICS, msg_class, run
 
 _NS = 1_000_000_000
@@ -100,7 +100,7 @@ class ReplayNode(Node):
                 if delay > 0:
                     time.sleep(delay)
             if self.make_clock and t_ns != last_clock:
-                buf, _ = _pack_clock([t_ns // _NS], [t_ns % _NS])
+                buf, _ = pack_clock([t_ns // _NS], [t_ns % _NS])
                 self.pubs[T.CLOCK].publish(bytes(buf))
                 last_clock = t_ns
             self.pubs[conn.topic].publish(bytes(data))

@@ -50,10 +50,11 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 from vtwin.errors import VtwinError
+from vtwin.vessel import vessel_from_text
 
 from vessel_sim import topics as T
 
-__all__ = ["TIMELINE", "ViewerError", "RerunLogger", "blueprint", "vessel_from_yaml", "downsample_stride",
+__all__ = ["TIMELINE", "ViewerError", "RerunLogger", "blueprint", "downsample_stride",
            "ToRerunResult", "to_rerun", "WebViewer", "serve_web", "spawn_viewer", "polar_xy"]
 
 LOG = logging.getLogger(__name__)
@@ -131,26 +132,6 @@ def _float(text) -> float | None:
     except (TypeError, ValueError):
         return None
     return v if math.isfinite(v) else None
-
-
-def vessel_from_yaml(text: str, *, source: str = "/vessel/description"):
-    """Parse the vessel file text carried by /vessel/description into a :class:`vtwin.vessel.Vessel`.
-
-    Raises
-    ------
-    vtwin.errors.VesselFileError
-        The text is not a valid vessel file (a ``hull.mesh_file`` relative path cannot be resolved
-        from a message: such vessels are drawn without a hull).
-    """
-    import yaml
-    from vtwin.errors import VesselFileError
-    from vtwin.vessel import parse_vessel
-
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise VesselFileError(source, "(yaml)", f"not YAML: {exc}") from None
-    return parse_vessel(data, source=source, text=text)
 
 
 def blueprint() -> rrb.Blueprint:
@@ -681,7 +662,7 @@ def to_rerun(recording_dir, out_rrd, *, max_rate_hz: float = 20.0, application_i
     vessel = None
     if rec.vessel_yaml:
         try:
-            vessel = vessel_from_yaml(rec.vessel_yaml)
+            vessel = vessel_from_text(rec.vessel_yaml)
         except VtwinError as exc:
             notes.append(f"vessel description not usable ({exc}): no hull or point markers")
     else:

@@ -32,7 +32,8 @@ from vtwin.errors import VtwinError
 from vessel_sim import topics as T
 from vessel_sim.recording import rpy_from_quaternion
 from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, int_param, run, stamp_ns, text_param
-from vessel_sim.viewer import RerunLogger, blueprint, serve_web, spawn_viewer, vessel_from_yaml
+from vessel_sim.viewer import RerunLogger, blueprint, serve_web, spawn_viewer
+from vtwin.vessel import vessel_from_text
 
 _EPOCH_2000_NS = 946_684_800 * 1_000_000_000  # stamps before 2000-01-01 are simulation time
 SINKS = ("serve", "spawn", "save", "connect")
@@ -132,7 +133,7 @@ class ViewerNode(Node):
     # ------------------------------------------------------------------------------ callbacks
     def _on_description(self, msg: String) -> None:
         try:
-            vessel = vessel_from_yaml(msg.data)
+            vessel = vessel_from_text(msg.data)
         except VtwinError as exc:
             self.get_logger().error(f"/vessel/description is not a usable vessel file: {exc}")
             return

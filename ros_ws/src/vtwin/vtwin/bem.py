@@ -77,7 +77,7 @@ def capytaine_cache_dir() -> Path:
     return Path.home() / ".cache" / "vtwin" / "capytaine"
 
 
-def _capytaine():
+def import_capytaine():
     """Import capytaine with its cache directory set (it reads the variable at import)."""
     os.environ.setdefault("CAPYTAINE_CACHE_DIR", str(capytaine_cache_dir()))
     import capytaine as cpt
@@ -148,7 +148,7 @@ def _to_capytaine_mesh(mesh: PanelMesh, name: str):
     Lists rather than an (m, 4) array: capytaine guesses that an array whose
     first column holds only 3s and 4s is a column of vertex counts.
     """
-    cpt = _capytaine()
+    cpt = import_capytaine()
     f = mesh.faces
     faces = [list(row[:3]) if row[2] == row[3] else list(row) for row in f.tolist()]
     return cpt.Mesh(vertices=mesh.vertices, faces=faces, name=name)
@@ -301,7 +301,7 @@ def _raise_failures(results, what):
 
 def _prepare_body(mesh, *, rotation_center, omega_max, g, water_depth, symmetric, lid, name, lid_factor=1.0):
     """Clip, symmetrise and lid the hull; return (body, info dict)."""
-    cpt = _capytaine()
+    cpt = import_capytaine()
     if not isinstance(mesh, PanelMesh):
         raise HydroDatabaseError(f"mesh must be a vtwin.mesh.PanelMesh, got {type(mesh).__name__}")
     if mesh.nb_faces == 0:
@@ -444,7 +444,7 @@ def solve(mesh: PanelMesh, *, rotation_center, omega, wave_directions, rho: floa
     omega, beta = _check_grid(omega, wave_directions)
     rc, rho, g, water_depth = _check_environment(rotation_center, rho, g, water_depth)
     method = _check_method(method)
-    cpt = _capytaine()
+    cpt = import_capytaine()
     from tqdm.auto import tqdm
 
     body, info = _prepare_body(mesh, rotation_center=rc, omega_max=omega.max(), g=g,
@@ -737,7 +737,7 @@ def free_surface_elevation(mesh: PanelMesh, *, rotation_center, omega, wave_dire
     names = [f"p{i}" for i in range(pts.shape[0])] if point_names is None else [str(n) for n in point_names]
     if len(names) != pts.shape[0]:
         raise HydroDatabaseError(f"{len(names)} point names for {pts.shape[0]} points")
-    cpt = _capytaine()
+    cpt = import_capytaine()
     from tqdm.auto import tqdm
 
     body, info = _prepare_body(mesh, rotation_center=rc, omega_max=omega.max(), g=g, water_depth=water_depth,

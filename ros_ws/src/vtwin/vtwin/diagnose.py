@@ -64,7 +64,7 @@ from . import DOF_NAMES
 from .jsonsafe import json_safe
 from .effects import EFFECT_IDS, LIBRARY, EffectError, apply_effect
 from .errors import VtwinError
-from .locate import LocateResult, TrialData, _wave_band, _wave_probe, locate, recorded_channels, replay_twin
+from .locate import LocateResult, TrialData, probe_wave_band, trial_wave_probe, locate, recorded_channels, replay_twin
 from .model import build_model, derived_database
 from .parallel import fork_map, resolve_jobs
 from .timedomain import TimeDomainTwin
@@ -278,8 +278,8 @@ class Workspace:
         band = None
         if tr.kind != "decay" and tr.probes:
             try:
-                _, (tp, _, eta) = _wave_probe(tr)
-                band = _wave_band(np.asarray(tp, float), np.asarray(eta, float), float(self.base.ds.omega.min()),
+                _, (tp, _, eta) = trial_wave_probe(tr)
+                band = probe_wave_band(np.asarray(tp, float), np.asarray(eta, float), float(self.base.ds.omega.min()),
                                   float(self.base.ds.omega.max()), 1e-3)
             except VtwinError:
                 band = None

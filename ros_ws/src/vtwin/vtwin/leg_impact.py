@@ -239,10 +239,10 @@ def theta_over_t_cycles(t, angle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise ValueError("t and angle must be finite: cut or fill the gaps first")
     if np.any(np.diff(t) <= 0):
         raise ValueError("t must increase strictly")
-    from .statistics import _up_crossings  # the same crossing rule as the amplitude counting
+    from .statistics import up_crossings  # the same crossing rule as the amplitude counting
 
     x0 = x - x.mean()
-    up = _up_crossings(x0)
+    up = up_crossings(x0)
     if up.size < 2:
         return np.empty(0), np.empty(0), np.empty(0)
     tc = t[up] - x0[up] * (t[up + 1] - t[up]) / (x0[up + 1] - x0[up])  # linear interpolation

@@ -258,7 +258,7 @@ def _start_state(t, y, fit_s, n_sigma=3.0):
     return float(c[2]), float(c[1]) if abs(c[1]) > n_sigma * rate_se else 0.0
 
 
-def _wave_band(t, eta, lo, hi, fraction):
+def probe_wave_band(t, eta, lo, hi, fraction):
     """(omega_min, omega_max) of the waves in a probe record: where its Welch spectrum exceeds
     ``fraction`` of the peak, widened by one spectral line each side, clipped to [lo, hi]."""
     if fraction <= 0:
@@ -281,7 +281,7 @@ def _sim_dt(dt_rec, dt_max):
     return dt_rec / max(1, math.ceil(dt_rec / dt_max - 1e-9))
 
 
-def _wave_probe(trial: TrialData):
+def trial_wave_probe(trial: TrialData):
     if not trial.probes:
         raise LocateError(f"trial {trial.name}: a wave trial without a wave probe: the twin cannot be driven by its "
                           "waves (record a probe, or compare statistics only)")
@@ -414,10 +414,10 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
     else:
         if trial.heading_rad is None:
             raise LocateError(f"trial {trial.name}: no wave heading (trial heading_deg): the twin cannot be driven")
-        pname, (tp, xy, eta_p) = _wave_probe(trial)
+        pname, (tp, xy, eta_p) = trial_wave_probe(trial)
         tp = np.asarray(tp, float)
         env = model.vessel.environment
-        lo, hi = _wave_band(tp, eta_p, float(ds.omega.min()), float(ds.omega.max()), wave_band_fraction)
+        lo, hi = probe_wave_band(tp, eta_p, float(ds.omega.min()), float(ds.omega.max()), wave_band_fraction)
         wf = WaveField.from_record(tp, eta_p, heading=trial.heading_rad, probe_xy=tuple(np.asarray(xy, float)),
                                    omega_min=lo, omega_max=hi, g=env.gravity, water_depth=env.water_depth)
         # sim time s <-> record time tp[0] - warmup + s: the periodic reconstruction run earlier

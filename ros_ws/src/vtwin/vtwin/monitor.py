@@ -71,11 +71,11 @@ from scipy import fft as sp_fft
 from .criteria import WATCH_CHANNELS, ChannelStatistics, CriteriaSet, CriterionResult, evaluate, iso2631_wf
 from .errors import RecordingError, VtwinError
 from .leg_impact import IMPACT_CHANNELS as _IMPACT
+from .vessel import vessel_from_text
 
 __all__ = [
     "VESSEL_CHANNELS", "POINT_CHANNELS", "LEVELS", "MonitorConfigError", "MonitorConfig", "MonitorResult",
     "MonitorReport", "MotionMonitor", "window_statistics", "weighted_rms", "central_rate", "monitor_recording",
-    "vessel_from_text",
 ]
 
 VESSEL_CHANNELS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "inclination", "impact_h", "impact_v")
@@ -1159,26 +1159,6 @@ def _unwrap1(a: float, prev: float) -> float:
 
 
 # ----------------------------------------------------------------------------- offline use
-def vessel_from_text(text: str, *, source: str = "/vessel/description"):
-    """A :class:`vtwin.vessel.Vessel` from the YAML text of a vessel file (as recorded).
-
-    Raises
-    ------
-    vtwin.errors.VesselFileError
-        The text is not a valid vessel file.
-    """
-    import yaml
-
-    from .errors import VesselFileError
-    from .vessel import parse_vessel
-
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise VesselFileError(source, "(text)", f"is not valid YAML: {getattr(exc, 'problem', exc)}") from None
-    return parse_vessel(data, source=source, text=text)
-
-
 _IMPACT_CACHE: dict = {}  # vessel file text -> (coefficients, note): building the model takes ~2 s
 
 

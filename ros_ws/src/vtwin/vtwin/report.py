@@ -19,7 +19,7 @@ from . import DOF_NAMES
 from .jsonsafe import json_safe
 
 
-def _plt():
+def agg_pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -30,7 +30,7 @@ def _plt():
 
 def plot_gz(path, curves: dict, *, gm: dict | None = None, title="GZ curve"):
     """curves: label -> (heel_deg, gz_m); gm: label -> GM_T (initial slope line)."""
-    plt = _plt()
+    plt = agg_pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for label, (h, gz) in curves.items():
         (line,) = ax.plot(h, gz, marker=".", label=label)
@@ -49,7 +49,7 @@ def plot_gz(path, curves: dict, *, gm: dict | None = None, title="GZ curve"):
 
 def plot_raos(path, raos: dict, *, title=""):
     """raos: label -> RAO (first direction plotted); amplitudes m/m and deg/m against period."""
-    plt = _plt()
+    plt = agg_pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True)
     for label, rao in raos.items():
         for i, ax in enumerate(axes.ravel()):

@@ -280,7 +280,7 @@ def _check_series(t, x):
     return t, x
 
 
-def _up_crossings(x0: np.ndarray) -> np.ndarray:
+def up_crossings(x0: np.ndarray) -> np.ndarray:
     """Indices i with x0[i] < 0 <= x0[i+1] (zero-up-crossing between samples i and i+1)."""
     return np.flatnonzero((x0[:-1] < 0) & (x0[1:] >= 0))
 
@@ -310,7 +310,7 @@ def count_amplitudes(t, x, *, method: str = "zero_up") -> np.ndarray:
     t, x = _check_series(t, x)
     x0 = x - x.mean()
     if method == "zero_up":
-        up = _up_crossings(x0)
+        up = up_crossings(x0)
         if up.size < 2:
             return np.empty(0)
         # segment k of reduceat spans samples up[k]+1 .. up[k+1] (inclusive);
@@ -400,7 +400,7 @@ def time_series_statistics(t, x, *, duration_s: float | None = None,
     amps = np.sort(count_amplitudes(t, x, method=method))[::-1]
     x0 = x - x.mean()
     sigma = float(x0.std())
-    up = _up_crossings(x0)
+    up = up_crossings(x0)
     if up.size >= 2:
         # linear interpolation of the crossing instants
         tc = t[up] - x0[up] * (t[up + 1] - t[up]) / (x0[up + 1] - x0[up])

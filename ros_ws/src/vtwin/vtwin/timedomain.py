@@ -258,7 +258,7 @@ def _wells(model: VesselModel, waves: WaveField | None, opts: SimulationOptions)
                   np.array(stiff, float), head, info)
 
 
-def _excitation_coefficients(ds: xr.Dataset, waves: WaveField, var: str = "excitation_force") -> np.ndarray:
+def excitation_coefficients(ds: xr.Dataset, waves: WaveField, var: str = "excitation_force") -> np.ndarray:
     """(n_c, 6) complex A_i X(omega_i, beta) of the database variable ``var``."""
     from .response import excitation_at
 
@@ -959,9 +959,9 @@ class TimeDomainTwin:
         nf6 = 6 if not opts.nonlinear else 12
         cols = []
         if waves is not None:
-            cols.append(_excitation_coefficients(ds, waves))
+            cols.append(excitation_coefficients(ds, waves))
             if opts.nonlinear:
-                cols.append(_excitation_coefficients(ds, waves, "Froude_Krylov_force"))
+                cols.append(excitation_coefficients(ds, waves, "Froude_Krylov_force"))
             if nw:
                 cols.append(wl.head)
             coef = np.concatenate(cols, axis=1)
@@ -1127,14 +1127,6 @@ class TimeDomainTwin:
 
 
 # ----------------------------------------------------------------------------- convenience
-def make_twin(vessel, *, ds=None) -> TimeDomainTwin:
-    """Twin of a vessel name/file/Vessel with its database (shipped, cached or built)."""
-    from .model import build_model, load_database
-
-    model = vessel if isinstance(vessel, VesselModel) else build_model(vessel)
-    return TimeDomainTwin(model, ds if ds is not None else load_database(model))
-
-
 def decay_test(twin: TimeDomainTwin, dof: str, initial: float, *, nonlinear: bool = False,
                wells: str = "static", dt_s: float = 0.1, duration_s: float | None = None,
                radiation: str = "state_space", viscous: bool = True, n_periods: float = 12.0):

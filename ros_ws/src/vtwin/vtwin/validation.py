@@ -17,7 +17,7 @@ import numpy as np
 from .hydrostatics import HydrostaticModel
 from .model import build_model, load_database
 from .jsonsafe import json_safe
-from .report import _plt, plot_gz
+from .report import agg_pyplot, plot_gz
 from .response import (WaveSpectrum, compute_rao, critical_damping, natural_frequency, natural_periods,
                        roll_damping_fractions)
 from .seakeeping import sea_state_response
@@ -78,7 +78,7 @@ def _sea(hs_m, tp_s, gamma, heading_deg):
     return WaveSpectrum.jonswap(hs_m, tp_s, gamma, heading_deg)
 
 
-def _with_damping(model, fraction):
+def with_damping(model, fraction):
     v = model.vessel
     lin = dict(v.damping.linear_fraction_critical)
     lin["roll"] = fraction
@@ -229,12 +229,12 @@ def validate_dual_draft(out: Path) -> tuple[list, dict]:
     fractions = np.linspace(0.0, 0.05, 11)
     sig = []
     for f in fractions:
-        r = sea_state_response(_with_damping(model, float(f)), ds, sea)
+        r = sea_state_response(with_damping(model, float(f)), ds, sea)
         sig.append(r.motions["roll_deg"]["significant"])
     sig = np.array(sig)
     at18 = float(np.interp(DD_FIG4_ADDED_FRACTION, fractions, sig))
     res["fig4"] = {"added_fraction": fractions, "significant_roll_deg": sig, "at_1_8_pct": at18}
-    plt = _plt()
+    plt = agg_pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(100 * fractions, sig, marker="o", label="twin: significant roll vs added damping")
     ax.axvline(100 * DD_FIG4_ADDED_FRACTION, ls="--", color="k", lw=1, label="paper: 1.8 % (Fig. 4)")
@@ -253,7 +253,7 @@ def validate_dual_draft(out: Path) -> tuple[list, dict]:
           "tests) is not published, so the intersection cannot be reproduced; the curve is the half "
           "of Fig. 4 the twin can compute.", "", "![Fig. 4](validation/dual_draft_fig4.png)", ""]
     # Table 2: Eq. 7
-    base = _with_damping(model, DD_FIG4_ADDED_FRACTION)
+    base = with_damping(model, DD_FIG4_ADDED_FRACTION)
     wn = natural_frequency(base, ds, 3)
     bcr = critical_damping(base, ds, 3)
     rao = compute_rao(base, ds, headings=[math.pi / 2])

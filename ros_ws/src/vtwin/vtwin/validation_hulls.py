@@ -88,10 +88,10 @@ def write_gdf(path: Path, vertices: np.ndarray, faces: np.ndarray, title: str = 
 
 def _buoy(workdir: Path) -> dict:
     """A spherical buoy of radius 5 m floating at its centre, from a mesh file (``hull.mesh_file``)."""
-    from .bem import _capytaine
+    from .bem import import_capytaine
 
     R = 5.0
-    m = _capytaine().mesh_sphere(radius=R, center=(0.0, 0.0, R), resolution=(20, 40), name="buoy")
+    m = import_capytaine().mesh_sphere(radius=R, center=(0.0, 0.0, R), resolution=(20, 40), name="buoy")
     path = write_gdf(Path(workdir) / "buoy_sphere_r5.gdf", np.asarray(m.vertices), np.asarray(m.faces),
                      "sphere of radius 5 m, centre 5 m above the baseline")
     return {

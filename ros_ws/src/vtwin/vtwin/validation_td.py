@@ -22,8 +22,8 @@ import numpy as np
 
 from .model import build_model, load_database
 from .jsonsafe import json_safe
-from .report import _plt
-from .validation import WTIV_TABLE6_DAMPING, WTIV_TABLE6_ROLL_PERIOD_S, _with_damping
+from .report import agg_pyplot
+from .validation import WTIV_TABLE6_DAMPING, WTIV_TABLE6_ROLL_PERIOD_S, with_damping
 from .response import compute_rao, natural_frequency, natural_periods, roll_damping_fractions
 from .spectra import jonswap
 from .statistics import count_amplitudes, rayleigh_exceedance
@@ -50,7 +50,7 @@ def _spectrum(x, dt, nper=4096):
 def _fixed_body_remainder(model, ds, beta, lo, hi, *, hs=1.5, duration_s=3600.0, dt=0.5) -> dict:
     """RMS of the nonlinear remainder with the hull held at rest, over the RMS of the linear excitation."""
     from .nonlinear import NonlinearHydro
-    from .timedomain import _excitation_coefficients
+    from .timedomain import excitation_coefficients
     from .waves import harmonic_series
 
     wf = WaveField.from_spectrum(lambda w: jonswap(w, hs, DD_TP_S, DD_GAMMA), beta, seed=10, omega_min=lo,
@@ -58,8 +58,8 @@ def _fixed_body_remainder(model, ds, beta, lo, hi, *, hs=1.5, duration_s=3600.0,
     nl = NonlinearHydro(model, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
     F0 = nl.force(np.zeros(6), np.zeros(wf.n, complex))
     t = np.arange(0.0, duration_s, dt)
-    fk = harmonic_series(_excitation_coefficients(ds, wf, "Froude_Krylov_force"), wf.omega, t)
-    x = harmonic_series(_excitation_coefficients(ds, wf), wf.omega, t)
+    fk = harmonic_series(excitation_coefficients(ds, wf, "Froude_Krylov_force"), wf.omega, t)
+    x = harmonic_series(excitation_coefficients(ds, wf), wf.omega, t)
     r = np.array([nl.force(np.zeros(6), wf.phasors(tt)) for tt in t]) - F0 - fk
     ratio = np.std(r, axis=0) / np.std(x, axis=0)
     return {"sway": float(ratio[1]), "heave": float(ratio[2]), "roll": float(ratio[3]),
@@ -72,9 +72,9 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     lo, hi = float(ds.omega.min()), float(ds.omega.max())
     beta = math.radians(DD_HEADING_DEG)
     res = {"fig10": {}, "fig12_13": {}, "decay": {}}
-    plt = _plt()
+    plt = agg_pyplot()
     # ---- Fig. 10: RAO from spectra, nonlinear, 0.18 % added damping
-    m10 = _with_damping(base, DD_FIG10_ADDED)
+    m10 = with_damping(base, DD_FIG10_ADDED)
     tw10 = TimeDomainTwin(m10, ds)
     fig, ax = plt.subplots(figsize=(7, 4.2))
     band = (0.5, 1.2)  # the wave band (the paper plots 0.5-1.1 rad/s, Fig. 7); below it S_wave -> 0
@@ -147,7 +147,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
           "amplitude (000_... Fig. 4, not digitised).", "",
           "![roll RAO vs Hs](validation/td_dual_draft_roll_rao_vs_hs.png)", ""]
     # ---- Figs. 12-13: exceedance, 1.8 % added damping
-    m12 = _with_damping(base, DD_FIG12_ADDED)
+    m12 = with_damping(base, DD_FIG12_ADDED)
     tw12 = TimeDomainTwin(m12, ds)
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     L += ["### Roll amplitude exceedance against Rayleigh", "",
@@ -224,12 +224,12 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
 def _wtiv_wells(figs: Path, *, quick: bool) -> tuple[list, dict]:
     base = build_model("wtiv")
     ds = load_database(base)
-    plt = _plt()
+    plt = agg_pyplot()
     fr = roll_damping_fractions(base, ds)
     # legs lowered (Case_5): wells open; its viscous damping = Table 7's Case_5 mu less the radiation part
     zeta5 = WTIV_TABLE7["Case_5"]["mu"] / math.sqrt(1 + WTIV_TABLE7["Case_5"]["mu"] ** 2)
     visc5 = max(zeta5 - fr["radiation_fraction_critical"], 0.0)
-    m5 = _with_damping(base, visc5)
+    m5 = with_damping(base, visc5)
     phi0 = math.radians(5.0)
     _, open_ = decay_test(TimeDomainTwin(m5, ds), "roll", phi0, n_periods=8)
     rows = [("open (legs lowered)", None, open_)]

@@ -723,6 +723,24 @@ def vessel_path(name_or_path: str | Path) -> Path:
     return cand
 
 
+def vessel_from_text(text: str, *, source: str = "/vessel/description") -> Vessel:
+    """A :class:`Vessel` from the YAML text of a vessel file, as a recording or ``/vessel/description``
+    carries it (a ``hull.mesh_file`` relative path cannot be resolved from a message).
+
+    Raises
+    ------
+    vtwin.errors.VesselFileError
+        The text is not a valid vessel file.
+    """
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise VesselFileError(source, "(text)", f"is not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    return parse_vessel(data, source=source, text=text)
+
+
 def load_vessel(name_or_path: str | Path) -> Vessel:
     """Load and validate a vessel file (or a built-in vessel by name)."""
     path = vessel_path(name_or_path)

@@ -101,7 +101,8 @@ def _monitor_offline(argv) -> int:
     a = p.parse_args(argv)
     from vtwin.advisor import replay_documents
     from vtwin.criteria import load_criteria
-    from vtwin.monitor import MonitorConfig, monitor_recording, vessel_from_text
+    from vtwin.monitor import MonitorConfig, monitor_recording
+    from vtwin.vessel import vessel_from_text
     from vtwin.sea_state import DEFAULT as DEFAULT_SEA
 
     from vessel_sim.recording import read_recording

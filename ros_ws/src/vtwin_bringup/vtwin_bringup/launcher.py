@@ -216,7 +216,7 @@ def parser() -> argparse.ArgumentParser:
 
 def summary_from_bag(bag: Path) -> dict:
     """Last /operability and /diagnostics of a recording (for the closing summary)."""
-    from vessel_sim.recording import open_reader, _unpack_string, typestore
+    from vessel_sim.recording import open_reader, unpack_string, typestore
 
     _, reader = open_reader(bag)
     ts = typestore()
@@ -225,7 +225,7 @@ def summary_from_bag(bag: Path) -> dict:
         for conn, _t, data in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
             if conn.topic == "/operability":
-                last_op = _unpack_string(data, conn.topic)
+                last_op = unpack_string(data, conn.topic)
             elif conn.topic == "/diagnostics":
                 last_diag = data
     finally:
