@@ -43,6 +43,7 @@ def test_blocker_really_blocks():
 # the command line.  Core modules, bottom to top (docs/architecture.md); a module may import its own
 # layer and the layers below, never one above.
 import ast  # noqa: E402
+import re  # noqa: E402
 
 PACKAGES = ("vtwin", "vessel_sim", "motion_monitor", "vtwin_bringup")
 CORE_LAYERS = {
@@ -156,7 +157,6 @@ def test_the_layer_check_sees_function_local_imports():
 
 
 def test_package_xml_dependencies_are_the_imports_and_acyclic():
-    import re
 
     edges = import_edges()
     for pkg in PACKAGES[1:]:
@@ -165,3 +165,13 @@ def test_package_xml_dependencies_are_the_imports_and_acyclic():
         used = {b.split(".")[0] for a, t in edges.items() if a.split(".")[0] == pkg for b in t} - {pkg}
         assert used <= declared, (pkg, "imports undeclared", sorted(used - declared))
         assert all(PACKAGES.index(d) < PACKAGES.index(pkg) for d in declared), (pkg, declared)
+
+
+def test_docs_architecture_lists_every_core_module_in_its_layer():
+    text = (ROOT / "docs/architecture.md").read_text()
+    sections = text.split("\n### ")[1:]
+    for i, (layer, mods) in enumerate(CORE_LAYERS.items()):
+        sec = next((s for s in sections if s.startswith(f"{i}. {layer}:")), None)
+        assert sec is not None, f"docs/architecture.md has no section '### {i}. {layer}: ...'"
+        listed = set(re.findall(r"^\| `(\w+)` \|", sec.split("\n## ")[0], flags=re.M))
+        assert listed == set(mods), (layer, sorted(set(mods) - listed), sorted(listed - set(mods)))
