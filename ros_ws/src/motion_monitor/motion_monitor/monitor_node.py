@@ -189,20 +189,16 @@ class MotionMonitorNode(Node):
         for name, types in self.get_topic_names_and_types():
             if name in self.subs:
                 continue
-            if name.startswith("/vessel/points/") and name.endswith("/imu") and "sensor_msgs/msg/Imu" in types:
-                point = name[len("/vessel/points/"):-len("/imu")]
-                self.subs[name] = self.create_subscription(Imu, name, lambda m, n=point: self._on_imu(n, m), DATA,
-                                                           raw=True)
-            elif name.startswith("/waves/") and name.endswith("/elevation") and "geometry_msgs/msg/PointStamped" in types:
-                probe = name[len("/waves/"):-len("/elevation")]
-                self.subs[name] = self.create_subscription(PointStamped, name,
-                                                           lambda m, n=probe: self._on_probe(n, m), DATA, raw=True)
-            elif (name.startswith("/vessel/watch/") and name.endswith("/relative_elevation")
-                  and "geometry_msgs/msg/PointStamped" in types):
-                # also before the description arrives (a replay publishes it with the first samples)
-                point = name[len("/vessel/watch/"):-len("/relative_elevation")]
-                self.subs[name] = self.create_subscription(PointStamped, name,
-                                                           lambda m, n=point: self._on_relative(n, m), DATA, raw=True)
+            c = T.classify(name)
+            if c is None or not c[0].named or c[0].msg_type not in types:
+                continue
+            kind, item = c
+            # also before the description arrives (a replay publishes it with the first samples)
+            handler = {"imu": (Imu, self._on_imu), "probe": (PointStamped, self._on_probe),
+                       "relative": (PointStamped, self._on_relative)}.get(kind.key)
+            if handler is not None:
+                cls, fn = handler
+                self.subs[name] = self.create_subscription(cls, name, lambda m, n=item, f=fn: f(n, m), DATA, raw=True)
 
     def _ready(self, key, handler, *args) -> bool:
         """True when the sample can go to the core now; before the vessel description it is held (at most
@@ -243,14 +239,11 @@ class MotionMonitorNode(Node):
 
     def _streams_missing(self) -> bool:
         """A data topic we subscribe to has a publisher but no accepted sample yet."""
-        keys = {T.POSE: "pose", T.TWIST: "twist"}
+        keys = {}
         for topic in self.subs:
-            if topic.startswith("/vessel/points/") and topic.endswith("/imu"):
-                keys[topic] = "imu/" + topic[len("/vessel/points/"):-len("/imu")]
-            elif topic.startswith("/waves/"):
-                keys[topic] = "probe/" + topic[len("/waves/"):-len("/elevation")]
-            elif topic.startswith("/vessel/watch/") and topic.endswith("/relative_elevation"):
-                keys[topic] = "relative/" + topic[len("/vessel/watch/"):-len("/relative_elevation")]
+            c = T.classify(topic)
+            if c is not None and c[0].key in ("pose", "twist", "imu", "probe", "relative"):
+                keys[topic] = c[0].stream(c[1])
         return any(k not in self.latest and self.count_publishers(topic) > 0 for topic, k in keys.items())
 
     def _decode(self, key, data, n_f64):

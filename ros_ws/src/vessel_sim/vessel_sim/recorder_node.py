@@ -18,12 +18,11 @@ from pathlib import Path
 
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
+from . import topics as T
 from .ros_common import (DATA, LATCHED, LATCHED_TOPICS, READY, float_param, int_param, msg_class, run, steady_clock,
                          text_param)
 
-SCHEMA_TOPICS = (r"^/vessel/description$", r"^/trial$", r"^/vessel/pose$", r"^/vessel/twist$",
-                 r"^/vessel/points/[^/]+/imu$", r"^/waves/[^/]+/elevation$",
-                 r"^/vessel/watch/[^/]+/relative_elevation$", r"^/diagnostics$", r"^/operability$", r"^/clock$")
+SCHEMA_TOPICS = tuple(t.regex for t in T.SCHEMA)  # every topic of recording/1, the monitor's outputs too
 
 
 class RecorderNode(LifecycleNode):
@@ -70,7 +69,7 @@ class RecorderNode(LifecycleNode):
             self.get_logger().error(f"cannot open the recording: {exc}")
             return TransitionCallbackReturn.FAILURE
         self.patterns = [re.compile(x) for x in gp("topics").value]
-        self.described = not any(p.search("/vessel/description") for p in self.patterns)
+        self.described = not any(p.search(T.DESCRIPTION) for p in self.patterns)
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state) -> TransitionCallbackReturn:
@@ -130,7 +129,7 @@ class RecorderNode(LifecycleNode):
             return
         t = self.get_clock().now().nanoseconds
         if not self.described:
-            if topic != "/vessel/description":
+            if topic != T.DESCRIPTION:
                 self.pending.append((topic, bytes(data), t))
                 return
             # the description goes first, stamped no later than anything held back

@@ -75,9 +75,6 @@ CLOCK = "rosgraph_msgs/msg/Clock"
 
 WORLD = "world"
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_IMU_TOPIC = re.compile(r"^/vessel/points/([^/]+)/imu$")
-_PROBE_TOPIC = re.compile(r"^/waves/([^/]+)/elevation$")
-_WATCH_TOPIC = re.compile(r"^/vessel/watch/([^/]+)/relative_elevation$")
 _NS = 1_000_000_000
 _BATCH = 65536  # messages decoded at once per topic while reading (bounds the raw-bytes buffer)
 _EPOCH_2000_NS = 946_684_800 * _NS  # stamps before 2000-01-01 are taken as simulation time
@@ -802,17 +799,10 @@ def recording_info(path) -> dict:
         reader.close()
 
 
-_EXPECTED = {T.DESCRIPTION: STRING, T.TRIAL: STRING, T.POSE: POSE_STAMPED, T.TWIST: TWIST_STAMPED, T.CLOCK: CLOCK}
-
-
 def _expected_type(topic: str) -> str | None:
-    if topic in _EXPECTED:
-        return _EXPECTED[topic]
-    if _IMU_TOPIC.match(topic):
-        return IMU
-    if _PROBE_TOPIC.match(topic) or _WATCH_TOPIC.match(topic):
-        return POINT_STAMPED
-    return None
+    """The message type the schema (:data:`vessel_sim.topics.SCHEMA`) gives a recorded topic; None outside it."""
+    c = T.classify(topic)
+    return c[0].msg_type if c is not None and c[0].recorded else None
 
 
 class _Stream:
@@ -885,7 +875,7 @@ def read_recording(path, *, topics=None) -> Recording:
         if T.TRIAL not in present or present[T.TRIAL]["count"] == 0:
             raise RecordingError(f"{path}: not a recording/1 recording: /trial is missing (topics: "
                                  f"{', '.join(present) or 'none'})")
-        if T.POSE not in present and not any(_IMU_TOPIC.match(t) for t in present):
+        if T.POSE not in present and not any(T.BY_KEY["imu"].match(t) is not None for t in present):
             raise RecordingError(f"{path}: neither /vessel/pose nor any /vessel/points/<name>/imu topic: nothing to "
                                  "analyse")
         series = [t for t in present if _expected_type(t) in _N_F64]
@@ -979,16 +969,17 @@ def read_recording(path, *, topics=None) -> Recording:
     rec = Recording(vessel_yaml=strings[T.DESCRIPTION], trial=trial, heading_convention=hc, pose=None, twist=None,
                     start_time_ns=t0, metadata=info, defects=defects)
     for topic, (stamps, v) in decoded.items():
-        if topic == T.POSE:
+        kind, name = T.classify(topic) or (None, "")
+        key = kind.key if kind is not None else None
+        if key == "pose":
             rpy = rpy_from_quaternion(v[:, 3:7])
             pose6 = np.column_stack([v[:, :3], _unwrap_finite(rpy[:, 0]), rpy[:, 1], _unwrap_finite(rpy[:, 2])])
             nans(topic, v[:, :7])
             rec.pose = (times(topic, stamps, WORLD), pose6)
-        elif topic == T.TWIST:
+        elif key == "twist":
             nans(topic, v)
             rec.twist = (times(topic, stamps, WORLD), v.copy())
-        elif m := _IMU_TOPIC.match(topic):
-            name = m.group(1)
+        elif key == "imu":
             q, o_cov, w, w_cov, f, f_cov = v[:, 0:4], v[:, 4], v[:, 13:16], v[:, 16], v[:, 25:28], v[:, 29]
             nans(topic, np.hstack([f, w]))
             w, f = w.copy(), f.copy()
@@ -998,14 +989,13 @@ def read_recording(path, *, topics=None) -> Recording:
             rpy[o_cov == -1.0] = np.nan
             rec.imu[name] = (times(topic, stamps, name), f, w)
             rec.imu_rpy[name] = rpy
-        elif (m := _PROBE_TOPIC.match(topic)) or (mw := _WATCH_TOPIC.match(topic)):
+        elif key in ("probe", "relative"):
             # probes and watch points share the PointStamped layout: x, y position (constant), z elevation
-            name = (m or mw).group(1)
             xy = v[0, :2].copy() if len(v) else np.full(2, np.nan)
             note(topic, "position_varies", np.count_nonzero(np.any(v[:, :2] != xy, axis=1)))
             nans(topic, v[:, 2])
             t_s = times(topic, stamps, WORLD)
-            if m:
+            if key == "probe":
                 rec.probes[name] = (t_s, xy, v[:, 2].copy())
             else:
                 rec.relative[name] = (t_s, v[:, 2].copy())

@@ -28,6 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[4]  # repository root (ros_ws/src/vtwin_bringup/vtwin_bringup/...)
 
+from vessel_sim import topics as T
 from vtwin.sea_state import DEFAULT as DEFAULT_SEA
 
 from vessel_sim.ros_common import READY  # nodes log a line starting with this once their subscriptions exist
@@ -224,9 +225,9 @@ def summary_from_bag(bag: Path) -> dict:
     try:
         for conn, _t, data in reader.messages():
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
-            if conn.topic == "/operability":
+            if conn.topic == T.OPERABILITY:
                 last_op = unpack_string(data, conn.topic)
-            elif conn.topic == "/diagnostics":
+            elif conn.topic == T.DIAGNOSTICS:
                 last_diag = data
     finally:
         reader.close()
