@@ -427,3 +427,27 @@ def test_nrmse_and_band_nrmse():
         si.nrmse(a, b[:-1])
     with pytest.raises(SysIdError, match="uniformly"):
         si.band_nrmse(np.r_[t[:10], t[10:] + 1.0], a, b, [(0.1, 1.0)])
+
+
+def test_transfer_functions_are_scipys_welch_estimates_with_the_input_transformed_once():
+    # the Welch estimate of sysid (segments transformed once per record) against scipy.signal.csd / welch,
+    # on an awkward record length (216,001 samples: a 3-h trial at 20 Hz): equal to rounding
+    from vtwin.sysid import default_nperseg, transfer_functions
+
+    rng = np.random.default_rng(3)
+    n = 216001
+    t = np.arange(n) * 0.05
+    x = rng.standard_normal(n)
+    ys = [np.convolve(x, rng.standard_normal(40), "same") + 0.2 * rng.standard_normal(n) for _ in range(2)]
+    est = transfer_functions(t, x, ys)
+    nps = default_nperseg(n)
+    kw = dict(fs=20.0, window=signal.get_window("hann", nps), nperseg=nps, noverlap=nps // 2, detrend="constant")
+    _, pxx = signal.welch(x, **kw)
+    for e, y in zip(est, ys):
+        f, pxy = signal.csd(x, y, **kw)
+        _, pyy = signal.welch(y, **kw)
+        k = f > 0
+        np.testing.assert_allclose(e.H, np.conj(pxy[k]) / pxx[k], rtol=1e-9)
+        np.testing.assert_allclose(e.coherence, np.clip(np.abs(pxy[k]) ** 2 / (pxx[k] * pyy[k]), 0, 1), rtol=1e-9,
+                                   atol=1e-12)
+        np.testing.assert_allclose(e.syy * 2 * np.pi, pyy[k], rtol=1e-9)

@@ -266,7 +266,7 @@ def sindy_comparison(diag, trials: list, folds: list | None = None) -> dict:
 def _plots(diag, trials: list, out: Path) -> list:
     from . import diagnose_plots as dp
     from .locate import recorded_channels
-    from .sysid import transfer_function
+    from .sysid import transfer_functions
 
     files = []
     files.append(dp.plot_error_bars(out / "error_per_channel.png", diag.fit_before, diag.fit_after,
@@ -297,9 +297,7 @@ def _plots(diag, trials: list, out: Path) -> list:
         eta = rb.eta_origin
         if eta is not None and t.size == eta.size and t.size >= 512:
             try:
-                er = transfer_function(t, eta, y)
-                eb = transfer_function(t, eta, yb)
-                ea = transfer_function(t, eta, ya)
+                er, eb, ea = transfer_functions(t, eta, [y, yb, ya])
             except VtwinError:
                 continue
             files.append(dp.plot_transfer(out / f"transfer_{safe}.png", er.omega_rad_s, er.H, eb.H, ea.H,

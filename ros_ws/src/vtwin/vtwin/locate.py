@@ -50,7 +50,7 @@ from . import DOF_NAMES
 from .errors import VtwinError
 from .parallel import fork_map, resolve_jobs
 from .sysid import (amplitude_dependence, compare_transfer, decay_comparison, default_nperseg, nrmse,
-                    rayleigh_tail, time_lag, transfer_function)
+                    rayleigh_tail, time_lag, transfer_functions)
 from .timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, rotation_matrices
 from .waves import trial_heading_deg, WaveField
 
@@ -624,12 +624,16 @@ def _locate_trial(tr, model, ds, td, run, *, n_sigma, max_lag_s, nrmse_margin, m
     df = 2 * math.pi / (nps * float(np.median(np.diff(t))))
     bands = _bands(model, ds, df)
     roll_band = bands.get("roll", roll_band)
-    for c, (tc, y) in chans.items():
-        if not np.isfinite(y).all() or tc.size != t.size:
-            continue
+    usable = [c for c, (tc, y) in chans.items() if np.isfinite(y).all() and tc.size == t.size]
+    try:  # every channel against the one wave record: its segments are transformed once
+        est = transfer_functions(t, eta, [v for c in usable for v in (chans[c][1], twin_ch[c])], nperseg=nps)
+        pairs = {c: (est[2 * i], est[2 * i + 1]) for i, c in enumerate(usable)}
+    except VtwinError:
+        pairs = {}  # one channel's defect: each on its own below, so that the others still count
+    for c in usable:
+        y = chans[c][1]
         try:
-            er = transfer_function(t, eta, y, nperseg=nps)
-            et = transfer_function(t, eta, twin_ch[c], nperseg=nps)
+            er, et = pairs[c] if c in pairs else transfer_functions(t, eta, [y, twin_ch[c]], nperseg=nps)
             cmp = compare_transfer(er, et, bands_rad_s=list(bands.values()), n_sigma=n_sigma)
         except VtwinError as e:
             notes.append(f"{tr.name}/{c}: no transfer function: {e}")

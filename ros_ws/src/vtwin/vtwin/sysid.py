@@ -80,6 +80,7 @@ __all__ = [
     "rayleigh_tail",
     "time_lag",
     "transfer_function",
+    "transfer_functions",
 ]
 
 _UNIFORM_RTOL = 0.01  # a time step may differ from the median step by 1 %: phase error < 0.01 pi at Nyquist
@@ -259,7 +260,24 @@ def _window_properties(win: np.ndarray, step: int, k: int) -> tuple[float, tuple
 
 def transfer_function(t_s, x, y, *, nperseg: int | None = None, overlap: float = 0.5, window="hann",
                       omega_max: float | None = None) -> TransferEstimate:
-    """H1 transfer function ``y`` per ``x`` with coherence and random errors (Welch averaging).
+    """H1 transfer function ``y`` per ``x`` with coherence and random errors (Welch averaging);
+    :func:`transfer_functions` with one response."""
+    return transfer_functions(t_s, x, [y], nperseg=nperseg, overlap=overlap, window=window, omega_max=omega_max)[0]
+
+
+def _segment_spectra(v: np.ndarray, win: np.ndarray, step: int, k: int) -> np.ndarray:
+    """(k, nperseg // 2 + 1) windowed spectra of ``v``'s k segments (mean removed), as Welch's."""
+    idx = np.arange(k)[:, None] * step + np.arange(win.size)[None, :]
+    seg = v[idx]
+    seg = seg - seg.mean(axis=1, keepdims=True)
+    return np.fft.rfft(seg * win, axis=1)
+
+
+def transfer_functions(t_s, x, ys, *, nperseg: int | None = None, overlap: float = 0.5, window="hann",
+                       omega_max: float | None = None) -> list:
+    """H1 transfer functions of every response in ``ys`` per the one input ``x``, with coherence and
+    random errors (Welch averaging: the estimates of ``scipy.signal.csd`` / ``welch`` with constant
+    detrending and density scaling, to rounding; the input's segments are transformed once).
 
     Parameters
     ----------
@@ -267,8 +285,8 @@ def transfer_function(t_s, x, y, *, nperseg: int | None = None, overlap: float =
         Uniformly sampled times, s (steps may differ from the median by 1 %).
     x : array_like, shape (n,)
         Input, U_x (e.g. wave elevation at the hydro-frame origin, m).
-    y : array_like, shape (n,)
-        Response, U_y (e.g. roll, rad).
+    ys : sequence of array_like, shape (n,) each
+        Responses, U_y (e.g. roll, rad).
     nperseg : int, optional
         Samples per segment; default :func:`default_nperseg` (module docstring).
     overlap : float
@@ -280,7 +298,7 @@ def transfer_function(t_s, x, y, *, nperseg: int | None = None, overlap: float =
 
     Returns
     -------
-    TransferEstimate
+    list of TransferEstimate, one per response
         ``H = conj(S_xy) / S_xx`` (scipy's ``S_xy = conj(X) Y`` conjugated into the ``e^{-i w t}``
         convention: positive phase = y lags x); NaN where ``S_xx = 0``.
 
@@ -290,7 +308,12 @@ def transfer_function(t_s, x, y, *, nperseg: int | None = None, overlap: float =
         Shapes differ, NaN/inf, non-uniform or non-increasing time stamps, a constant input, or a
         record too short for 4 segments.
     """
-    t, (x, y), dt = _uniform_record(t_s, x=x, y=y)
+    ys = list(ys)
+    if not ys:
+        raise SysIdError("no response given")
+    recs = [_uniform_record(t_s, x=x, y=y) for y in ys]
+    t, (x, _), dt = recs[0]
+    ys = [r[1][1] for r in recs]
     n = t.size
     if nperseg is None:
         nperseg = default_nperseg(n)
@@ -310,13 +333,18 @@ def transfer_function(t_s, x, y, *, nperseg: int | None = None, overlap: float =
     if float(np.ptp(x)) == 0.0:
         raise SysIdError("the input x is constant: there is nothing to estimate a transfer function from")
     try:
-        win = signal.get_window(window, nperseg)
+        win = np.asarray(signal.get_window(window, nperseg), float)
     except (ValueError, TypeError) as e:
         raise SysIdError(f"window = {window!r}: {e}") from None
-    kw = dict(fs=1.0 / dt, window=win, nperseg=nperseg, noverlap=noverlap, detrend="constant")
-    f, pxy = signal.csd(x, y, **kw)
-    _, pxx = signal.welch(x, **kw)
-    _, pyy = signal.welch(y, **kw)
+    # one-sided power spectral density, scipy's scaling: 1 / (fs sum w^2), doubled but at 0 and Nyquist
+    f = np.fft.rfftfreq(nperseg, dt)
+    one_sided = np.full(f.size, 2.0)
+    one_sided[0] = 1.0
+    if nperseg % 2 == 0:
+        one_sided[-1] = 1.0
+    scale = one_sided * dt / float(np.sum(win ** 2))
+    X = _segment_spectra(x, win, step, k)
+    pxx_all = scale * np.mean(np.abs(X) ** 2, axis=0)
     omega = 2.0 * np.pi * f
     keep = omega > 0
     if omega_max is not None:
@@ -325,18 +353,25 @@ def transfer_function(t_s, x, y, *, nperseg: int | None = None, overlap: float =
         if not keep.any():
             raise SysIdError(f"omega_max = {omega_max:g} rad/s is below the first bin ({omega[1]:.4g} rad/s): "
                              "raise it or use longer segments")
-    omega, pxy, pxx, pyy = omega[keep], pxy[keep], pxx[keep], pyy[keep]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        h = np.where(pxx > 0, np.conj(pxy) / pxx, np.nan + 0j)
-        coh = np.where((pxx > 0) & (pyy > 0), np.abs(pxy) ** 2 / (pxx * pyy), 0.0)
-    coh = np.clip(coh, 0.0, 1.0)
     n_eff, bin_corr = _window_properties(win, step, k)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        eps = np.where(coh > 0, np.sqrt(1.0 - coh) / (np.sqrt(coh) * math.sqrt(2.0 * n_eff)), np.inf)
-    unc = TransferUncertainty(gain_rel_std=eps, phase_std_rad=eps.copy(), n_effective=float(n_eff))
-    return TransferEstimate(omega_rad_s=omega, H=h, coherence=coh, n_segments=int(k), nperseg=nperseg,
-                            df_rad_s=float(2.0 * np.pi / (nperseg * dt)), uncertainty=unc,
-                            sxx=pxx / (2.0 * np.pi), syy=pyy / (2.0 * np.pi), dt_s=dt, bin_correlation=bin_corr)
+    out = []
+    for y in ys:
+        Y = _segment_spectra(y, win, step, k)
+        pxy = scale * np.mean(np.conj(X) * Y, axis=0)
+        pyy = scale * np.mean(np.abs(Y) ** 2, axis=0)
+        om, pxy, pxx, pyy = omega[keep], pxy[keep], pxx_all[keep], pyy[keep]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h = np.where(pxx > 0, np.conj(pxy) / pxx, np.nan + 0j)
+            coh = np.where((pxx > 0) & (pyy > 0), np.abs(pxy) ** 2 / (pxx * pyy), 0.0)
+        coh = np.clip(coh, 0.0, 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            eps = np.where(coh > 0, np.sqrt(1.0 - coh) / (np.sqrt(coh) * math.sqrt(2.0 * n_eff)), np.inf)
+        unc = TransferUncertainty(gain_rel_std=eps, phase_std_rad=eps.copy(), n_effective=float(n_eff))
+        out.append(TransferEstimate(omega_rad_s=om, H=h, coherence=coh, n_segments=int(k), nperseg=nperseg,
+                                    df_rad_s=float(2.0 * np.pi / (nperseg * dt)), uncertainty=unc,
+                                    sxx=pxx / (2.0 * np.pi), syy=pyy / (2.0 * np.pi), dt_s=dt,
+                                    bin_correlation=bin_corr))
+    return out
 
 
 # --------------------------------------------------------------------------- compare transfer functions
@@ -850,6 +885,20 @@ def _two_sided_p(obs, sur):
     return (1.0 + float(np.sum(dev >= abs(obs - np.mean(sur))))) / (1.0 + sur.size)
 
 
+def _fast_length_at_most(n: int) -> int:
+    """The largest m <= n whose prime factors are all 2, 3 or 5 (a fast FFT length; n itself if it is one)."""
+    m = n
+    while m > 1:
+        r = m
+        for p in (2, 3, 5):
+            while r % p == 0:
+                r //= p
+        if r == 1:
+            return m
+        m -= 1
+    return n
+
+
 def rayleigh_tail(t_s, x, *, quantiles=(0.5, 0.9, 0.99), alpha: float = 0.05, n_surrogates: int = 99,
                   seed: int = 0) -> TailTest:
     """Are the counted amplitudes Rayleigh, or heavier / lighter tailed (a nonlinear response)?
@@ -910,14 +959,18 @@ def rayleigh_tail(t_s, x, *, quantiles=(0.5, 0.9, 0.99), alpha: float = 0.05, n_
         raise SysIdError(f"only {amps.size} amplitudes counted (zero-up crossings): a distribution test needs "
                          f">= {_MIN_AMPLITUDES}; give a longer record")
     rng = np.random.default_rng(seed)
-    mag = np.abs(np.fft.rfft(x - x.mean()))
+    # the surrogates on the longest FFT-friendly length within the record (at most a few dozen samples
+    # fewer): a 3-h record of 216,001 samples (61 x 3541) transforms 26 times slower than 216,000
+    m = _fast_length_at_most(x.size)
+    xs, ts = x[:m], t[:m]
+    mag = np.abs(np.fft.rfft(xs - xs.mean()))
     d_s, r_s, sh_s, k_s = [], [], [], []
     for _ in range(int(n_surrogates)):
         ph = rng.uniform(0.0, 2.0 * np.pi, mag.size)
         ph[0] = 0.0
-        if x.size % 2 == 0:
+        if m % 2 == 0:
             ph[-1] = 0.0  # the Nyquist coefficient of a real signal is real
-        _, _, d, r, sh, k = _tail_stats(t, np.fft.irfft(mag * np.exp(1j * ph), x.size), q)
+        _, _, d, r, sh, k = _tail_stats(ts, np.fft.irfft(mag * np.exp(1j * ph), m), q)
         d_s.append(d)
         r_s.append(r)
         sh_s.append(sh)
