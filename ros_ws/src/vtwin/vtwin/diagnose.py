@@ -1680,6 +1680,15 @@ _SOURCE_TEXT = {
 }
 
 
+_TRADE_OFF = {  # what separates two parameters fitted side by side
+    frozenset({"roll_quadratic_N_m_s2_rad2", "roll_linear_fraction_change"}):
+        "decays from a wider range of heels separate them (linear damping is the same at every amplitude, "
+        "quadratic grows with it)",
+    frozenset({"roll_stiffening_above_knuckle", "roll_knuckle_deg"}):
+        "decays from heels well above the knuckle separate them",
+}
+
+
 def _resolution(c: Candidate) -> dict:
     """Per parameter with recorded sd sources: its relative sd, whether it is resolved to
     RESOLVE_FRACTION, the dominant source and, when not resolved, why (a sentence)."""
@@ -1704,8 +1713,10 @@ def _resolution(c: Candidate) -> dict:
                     + (f": {why}" if why else ""))
             for name, r in parts.items():
                 if name.startswith("correlation with ") and math.isfinite(r) and abs(r) >= 0.8:
-                    text += (f"; it trades off against {name[len('correlation with '):]} (correlation {r:+.2f}): "
-                             "trials that excite them differently separate them")
+                    other = name[len("correlation with "):]
+                    text += (f"; it trades off against {other} (correlation {r:+.2f}): "
+                             + _TRADE_OFF.get(frozenset({k, other}), "trials that excite them differently separate "
+                                                                     "them"))
             entry["why"] = text
         out[k] = entry
     return out
