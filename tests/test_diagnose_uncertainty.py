@@ -142,3 +142,19 @@ def test_a_parameter_not_resolved_to_10_percent_is_reported_with_the_source_of_i
     c.sd_sources["kg_offset_m"]["folds"] = 0.1  # half the folds' difference (_with_fold_scatter)
     r = c.resolution()["kg_offset_m"]
     assert r["dominant_source"] == "folds" and "give 0.5 and 0.7" in r["why"]
+
+
+def test_a_strong_trade_off_is_named_with_what_separates_the_two():
+    # box100's quadratic roll damping on the truthgen page: +-23 %, its correlation with the linear
+    # damping fitted beside it -0.90 (decays from 3 and 6 deg only)
+    from vtwin.diagnose import Candidate
+
+    c = Candidate("viscous_roll_damping", 0.8, [], {"roll_quadratic_N_m_s2_rad2": 1.99e9},
+                  {"roll_quadratic_N_m_s2_rad2": 4.49e8}, eligible=True,
+                  sd_sources={"roll_quadratic_N_m_s2_rad2": {"noise": 4.49e8, "trials": 1.0e8,
+                                                             "correlation with roll_linear_fraction_change": -0.90}})
+    why = c.resolution()["roll_quadratic_N_m_s2_rad2"]["why"]
+    assert "trades off against roll_linear_fraction_change (correlation -0.90)" in why
+    assert "wider range of heels" in why
+    c.sd_sources["roll_quadratic_N_m_s2_rad2"]["correlation with roll_linear_fraction_change"] = -0.5
+    assert "trades off" not in c.resolution()["roll_quadratic_N_m_s2_rad2"]["why"]
