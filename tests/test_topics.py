@@ -53,3 +53,21 @@ def test_no_topic_name_is_typed_outside_the_schema():
                 if isinstance(n, ast.Constant) and isinstance(n.value, str) and _is_topic(n.value):
                     found.append(f"{f.name}:{n.lineno}: {n.value}")
     assert found == []
+
+
+def test_worked_example_a_new_topic_is_one_entry(monkeypatch):
+    # the acceptance: a new topic of recording/1 is one entry of the schema.  Here an anemometer
+    # per point (a PointStamped wind vector, already a layout the codec has): the reader's type check,
+    # the recorder's filter and the monitor's discovery (classify) know it with nothing else changed
+    import re
+
+    from vessel_sim.recording import _expected_type
+
+    wind = T.Topic("wind", "/vessel/points/{name}/wind", "geometry_msgs/msg/PointStamped",
+                   what="apparent wind at a named point")
+    monkeypatch.setattr(T, "SCHEMA", T.SCHEMA + (wind,))
+    topic = wind.topic("mast_top")
+    assert T.classify(topic) == (wind, "mast_top")
+    assert _expected_type(topic) == "geometry_msgs/msg/PointStamped"
+    assert re.search(wind.regex, topic) and not re.search(wind.regex, T.point_imu("mast_top"))
+    assert wind.stream("mast_top") == "wind/mast_top"
