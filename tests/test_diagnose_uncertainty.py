@@ -158,3 +158,19 @@ def test_a_strong_trade_off_is_named_with_what_separates_the_two():
     assert "wider range of heels" in why
     c.sd_sources["roll_quadratic_N_m_s2_rad2"]["correlation with roll_linear_fraction_change"] = -0.5
     assert "trades off" not in c.resolution()["roll_quadratic_N_m_s2_rad2"]["why"]
+
+
+def test_a_lever_arm_poorly_resolved_along_one_axis_says_which_motion_would_resolve_it():
+    # wtiv's P3 on the own-generator page: [0.645, 1.18, -0.786] +- [0.282, 0.0078, 0.006] m in beam seas
+    from vtwin.diagnose import Candidate
+
+    c = Candidate("sensor_lever_arm", 0.5, [], {"point": "P3", "offset_m": [0.645, 1.18, -0.786]},
+                  {"offset_m": [0.282, 0.0078, 0.006]}, eligible=True, sd_sources={"offset_m": {"axes": 0.0}})
+    r = c.resolution()["offset_m"]
+    assert not r["resolved"] and abs(r["relative_sd"] - 0.282 / 1.56) < 0.01
+    assert "mostly along x" in r["why"] and "pitch or yaw" in r["why"]
+    c.uncertainty["offset_m"] = [0.01, 0.0078, 0.006]
+    assert c.resolution()["offset_m"]["resolved"]
+    c.uncertainty["offset_m"] = [float("inf"), 0.0078, 0.006]  # x left as the file has it
+    r = c.resolution()["offset_m"]
+    assert not r["resolved"] and "x not resolved" in r["why"]

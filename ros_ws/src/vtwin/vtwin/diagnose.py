@@ -1078,7 +1078,7 @@ class _LeverArm(_Hypothesis):
             notes.append("not resolved by these trials, left as the vessel file has it: "
                          + ", ".join(f"{ax} (sd {v:.2g} m)" for ax, v in unres))
         return _Fit(p, {"offset_m": [float(x) for x in sd]}, self._doc({"point": self.point, "offset_m": dr.tolist()}),
-                    z if math.isfinite(z) else math.nan, notes)
+                    z if math.isfinite(z) else math.nan, notes, sd_parts={"offset_m": {"axes": 0.0}})
 
     @property
     def label(self):
@@ -1689,6 +1689,34 @@ _TRADE_OFF = {  # what separates two parameters fitted side by side
 }
 
 
+# the rotations whose accelerations show a lever arm along each axis (alpha x dr): x in pitch and yaw,
+# y in roll and yaw, z in roll and pitch
+_LEVER_ROTATIONS = {"x": "pitch or yaw", "y": "roll or yaw", "z": "roll or pitch"}
+
+
+def _vector_resolution(k: str, v: list, u: list) -> dict:
+    """Resolution of a fitted position offset: the length of its sd (fitted axes) against the offset's."""
+    fitted = [(ax, float(x)) for ax, x in zip("xyz", u) if x is not None and math.isfinite(float(x))]
+    length = math.hypot(*[float(x) for x in v])
+    sd = math.hypot(*[x for _, x in fitted]) if fitted else math.inf
+    rel = sd / length if length > 0 else math.inf
+    left = [ax for ax, x in zip("xyz", u) if x is None or not math.isfinite(float(x))]
+    entry = {"relative_sd": rel, "resolved": rel <= RESOLVE_FRACTION and not left,
+             "dominant_source": "axes" if fitted else None}
+    if not entry["resolved"]:
+        bits = []
+        if fitted and rel > RESOLVE_FRACTION:
+            ax, worst = max(fitted, key=lambda a: a[1])
+            bits.append(f"{k} is resolved to +-{sd:.2g} m (1 sd, {100 * rel:.0f} % of its {length:.2g} m) only, "
+                        f"mostly along {ax} (+-{worst:.2g} m): trials with more {_LEVER_ROTATIONS[ax]} motion "
+                        "resolve it")
+        if left:
+            bits.append(f"{', '.join(left)} not resolved by these trials (left as the vessel file has it): "
+                        + "; ".join(f"{ax} needs {_LEVER_ROTATIONS[ax]} motion" for ax in left))
+        entry["why"] = "; ".join(bits)
+    return entry
+
+
 def _resolution(c: Candidate) -> dict:
     """Per parameter with recorded sd sources: its relative sd, whether it is resolved to
     RESOLVE_FRACTION, the dominant source and, when not resolved, why (a sentence)."""
@@ -1696,6 +1724,9 @@ def _resolution(c: Candidate) -> dict:
     folds = (c.held_out or {}).get("fold_parameters") or []
     for k, parts in c.sd_sources.items():
         v, u = c.parameters.get(k), c.uncertainty.get(k)
+        if isinstance(v, list) and isinstance(u, list):  # a position: its sd against the offset's length
+            out[k] = _vector_resolution(k, v, u)
+            continue
         if not (isinstance(v, (int, float)) and isinstance(u, (int, float)) and math.isfinite(u) and v != 0):
             continue
         rel = abs(u) / abs(v)
