@@ -56,6 +56,17 @@ def _param_row(effect, truth, cand):
     return "(none)", "-", "-"
 
 
+def _resolution_cell(cand, pname) -> str:
+    """What the report says of the main parameter's resolution (vtwin.diagnose._resolution), kept effects only."""
+    if cand is None or not cand.get("kept"):
+        return "-"
+    key = pname.split(" ")[0]  # "offset_m of P3_..." -> offset_m
+    res = (cand.get("resolution") or {}).get(key)
+    if res is None:
+        return "-"
+    return "resolved" if res["resolved"] else f"not resolved ({res['dominant_source']})"
+
+
 def _dirs(a, seed: int) -> tuple[Path, Path]:
     """(campaign directory, report directory) of a seed: seed 0 the defaults, others ``<name>_s<seed>``."""
     if seed == 0:
@@ -120,6 +131,7 @@ def main(argv=None) -> int:
                      "selected": ", ".join(rep["selected_effects"]) or "none",
                      "first": kept[0]["effect"] if kept else "none", "rank": rank,
                      "score": cand["score"] if cand else None, "param": pname, "conc": conc, "rec": rec,
+                     "resolution": _resolution_cell(cand, pname),
                      "roll": roll, "sindy": sindy, "time": rep.get("timings_s", {}).get("total")})
     ok = sum(1 for r in rows if (r["selected"].split(", ")[0] == r["concealed"])
              or (r["concealed"] == "none" and r["selected"] == "none"))
@@ -153,15 +165,15 @@ def main(argv=None) -> int:
         "## Every case",
         "",
         "| case | seed | concealed | selected | rank of the concealed effect (round 1) | held-out score | parameter | "
-        "concealed value | recovered (+- sd) | roll nrmse before -> after | PySINDy baseline: implies (test roll "
-        "nrmse) | diagnosis wall time s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "concealed value | recovered (+- sd) | resolution stated | roll nrmse before -> after | PySINDy baseline: "
+        "implies (test roll nrmse) | diagnosis wall time s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         sc = f"{r['score']:.3f}" if r["score"] is not None else "-"
         tm = f"{r['time']:.0f}" if r["time"] else "-"
         lines.append(f"| {r['case']} (`{r['dir']}`) | {r['seed']} | {r['concealed']} | {r['selected']} | {r['rank'] or '-'} | {sc} "
-                     f"| {r['param']} | {r['conc']} | {r['rec']} | {r['roll']} | {r['sindy']} | {tm} |")
+                     f"| {r['param']} | {r['conc']} | {r['rec']} | {r['resolution']} | {r['roll']} | {r['sindy']} | {tm} |")
     lines += [
         "",
         "Held-out score: the share of the twin's excess misfit (above the noise floor) on the channels the effect "
@@ -170,7 +182,9 @@ def main(argv=None) -> int:
         "AR(1) correction and the leave-one-trial-out jackknife, floored by half the difference of the two folds' "
         "estimates; compare them with the recovered-minus-"
         "concealed differences in the table: where the difference is several standard deviations the stated "
-        "uncertainty is optimistic.",
+        "uncertainty is optimistic.  \"Resolution stated\": what the report says of the parameter (a kept "
+        "parameter whose sd exceeds 10 % of its value is stated not resolved, with the source that dominates "
+        "its sd; `docs/diagnose.md`).",
         "",
         "The PySINDy column is the generic-discovery baseline on the same roll data (decays and wave trials of one "
         "fold, tested on the other fold's trials by simulating the identified equation).  A 2-state SINDy model "
