@@ -13,6 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.skipif(shutil.which("colcon") is None, reason="colcon is in requirements.lock; not on PATH here")
+@pytest.mark.slow  # 9 s: a colcon build of the four packages
 def test_colcon_build(tmp_path):
     r = subprocess.run(["colcon", "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(ROOT / "ros_ws/src"),
                         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],

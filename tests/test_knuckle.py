@@ -38,6 +38,7 @@ def _piecewise_period(w1, g, k, a):
     return 4 * (t1 + t2)
 
 
+@pytest.mark.slow  # 16 s: time-domain decays at four heels
 def test_knuckle_shortens_the_roll_period_as_a_piecewise_linear_spring(box_doc, write_vessel):
     from vtwin.model import build_model, load_database
     from vtwin.timedomain import SimulationOptions, TimeDomainTwin

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from rosproc import ROOT, NodeProcess, apply_env, ros_env, spin_until
 
-pytestmark = pytest.mark.ros
+pytestmark = [pytest.mark.ros, pytest.mark.slow]  # 10-45 s each: processes, DDS discovery
 
 RATE_HZ = 20.0
 WTIV_WATCH = ("deck_edge_port_mid", "deck_edge_stbd_mid", "deck_edge_bow", "deck_edge_stern", "leg_fwd_port",
