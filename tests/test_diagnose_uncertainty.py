@@ -142,3 +142,35 @@ def test_a_parameter_not_resolved_to_10_percent_is_reported_with_the_source_of_i
     c.sd_sources["kg_offset_m"]["folds"] = 0.1  # half the folds' difference (_with_fold_scatter)
     r = c.resolution()["kg_offset_m"]
     assert r["dominant_source"] == "folds" and "give 0.5 and 0.7" in r["why"]
+
+
+def test_a_strong_trade_off_is_named_with_what_separates_the_two():
+    # box100's quadratic roll damping on the truthgen page: +-23 %, its correlation with the linear
+    # damping fitted beside it -0.90 (decays from 3 and 6 deg only)
+    from vtwin.diagnose import Candidate
+
+    c = Candidate("viscous_roll_damping", 0.8, [], {"roll_quadratic_N_m_s2_rad2": 1.99e9},
+                  {"roll_quadratic_N_m_s2_rad2": 4.49e8}, eligible=True,
+                  sd_sources={"roll_quadratic_N_m_s2_rad2": {"noise": 4.49e8, "trials": 1.0e8,
+                                                             "correlation with roll_linear_fraction_change": -0.90}})
+    why = c.resolution()["roll_quadratic_N_m_s2_rad2"]["why"]
+    assert "trades off against roll_linear_fraction_change (correlation -0.90)" in why
+    assert "wider range of heels" in why
+    c.sd_sources["roll_quadratic_N_m_s2_rad2"]["correlation with roll_linear_fraction_change"] = -0.5
+    assert "trades off" not in c.resolution()["roll_quadratic_N_m_s2_rad2"]["why"]
+
+
+def test_a_lever_arm_poorly_resolved_along_one_axis_says_which_motion_would_resolve_it():
+    # wtiv's P3 on the own-generator page: [0.645, 1.18, -0.786] +- [0.282, 0.0078, 0.006] m in beam seas
+    from vtwin.diagnose import Candidate
+
+    c = Candidate("sensor_lever_arm", 0.5, [], {"point": "P3", "offset_m": [0.645, 1.18, -0.786]},
+                  {"offset_m": [0.282, 0.0078, 0.006]}, eligible=True, sd_sources={"offset_m": {"axes": 0.0}})
+    r = c.resolution()["offset_m"]
+    assert not r["resolved"] and abs(r["relative_sd"] - 0.282 / 1.56) < 0.01
+    assert "mostly along x" in r["why"] and "pitch or yaw" in r["why"]
+    c.uncertainty["offset_m"] = [0.01, 0.0078, 0.006]
+    assert c.resolution()["offset_m"]["resolved"]
+    c.uncertainty["offset_m"] = [float("inf"), 0.0078, 0.006]  # x left as the file has it
+    r = c.resolution()["offset_m"]
+    assert not r["resolved"] and "x not resolved" in r["why"]

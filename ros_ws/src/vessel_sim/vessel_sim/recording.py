@@ -75,9 +75,6 @@ CLOCK = "rosgraph_msgs/msg/Clock"
 
 WORLD = "world"
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_IMU_TOPIC = re.compile(r"^/vessel/points/([^/]+)/imu$")
-_PROBE_TOPIC = re.compile(r"^/waves/([^/]+)/elevation$")
-_WATCH_TOPIC = re.compile(r"^/vessel/watch/([^/]+)/relative_elevation$")
 _NS = 1_000_000_000
 _BATCH = 65536  # messages decoded at once per topic while reading (bounds the raw-bytes buffer)
 _EPOCH_2000_NS = 946_684_800 * _NS  # stamps before 2000-01-01 are taken as simulation time
@@ -197,7 +194,7 @@ def _pack_stamped(frame_id: str, sec, nsec, values) -> tuple[memoryview, int]:
     return memoryview(a.tobytes()), dt.itemsize
 
 
-def _pack_clock(sec, nsec) -> tuple[memoryview, int]:
+def pack_clock(sec, nsec) -> tuple[memoryview, int]:
     dt = np.dtype({"names": ["enc", "sec", "nsec"], "formats": ["V4", "<i4", "<u4"], "offsets": [0, 4, 8],
                    "itemsize": 12})
     a = np.zeros(len(sec), dtype=dt)
@@ -212,7 +209,7 @@ def _pack_string(text: str) -> bytes:
     return _CDR_LE + struct.pack("<I", len(b) + 1) + b + b"\x00"
 
 
-def _unpack_string(data: bytes, topic: str) -> str:
+def unpack_string(data: bytes, topic: str) -> str:
     order = _byte_order(data, topic)
     (n,) = struct.unpack_from(order + "I", data, 4)
     if n < 1 or 8 + n > len(data):
@@ -319,7 +316,7 @@ def encode_samples(stamps_ns, *, pose6, twist6=None, imu=None, probes=None, prob
     quat = quaternion_from_rpy(rpy[:, 0], rpy[:, 1], rpy[:, 2])
     streams = []
     if with_clock:
-        streams.append((T.CLOCK, *_pack_clock(sec, nsec)))
+        streams.append((T.CLOCK, *pack_clock(sec, nsec)))
     streams.append((T.POSE, *_pack_stamped(WORLD, sec, nsec, np.hstack([pose6[:, :3], quat]))))
     if twist6 is not None:
         streams.append((T.TWIST, *_pack_stamped(WORLD, sec, nsec, np.asarray(twist6, dtype=float))))
@@ -384,19 +381,11 @@ def decode_stamped(data, n_f64: int):
     return sec * _NS + nsec, frame, struct.unpack_from(f"{order}{n_f64}d", data, off)
 
 
-def decode_string(data) -> str:
-    """Text of one serialised std_msgs/msg/String (ValueError if malformed)."""
-    try:
-        return _unpack_string(data, "message")
-    except RecordingError as exc:
-        raise ValueError(str(exc)) from None
-
-
 # --------------------------------------------------------------------------------------------
 # writer
 
 
-def _qos_latched() -> list:
+def qos_latched() -> list:
     """Reliable, transient-local, depth 1: late subscribers of ``ros2 bag play`` still get it."""
     zero = QosTime(0, 0)  # RMW_DURATION_UNSPECIFIED: the rmw default (infinite)
     return [Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, zero, zero,
@@ -538,7 +527,7 @@ class RecordingWriter:
         self._bag.open()
         ts = typestore()
         add = self._bag.add_connection
-        latched = _qos_latched()
+        latched = qos_latched()
         c_desc = add(T.DESCRIPTION, STRING, typestore=ts, offered_qos_profiles=latched)
         c_trial = add(T.TRIAL, STRING, typestore=ts, offered_qos_profiles=latched)
         self._c_clock = add(T.CLOCK, CLOCK, typestore=ts) if self.with_clock else None
@@ -810,17 +799,10 @@ def recording_info(path) -> dict:
         reader.close()
 
 
-_EXPECTED = {T.DESCRIPTION: STRING, T.TRIAL: STRING, T.POSE: POSE_STAMPED, T.TWIST: TWIST_STAMPED, T.CLOCK: CLOCK}
-
-
 def _expected_type(topic: str) -> str | None:
-    if topic in _EXPECTED:
-        return _EXPECTED[topic]
-    if _IMU_TOPIC.match(topic):
-        return IMU
-    if _PROBE_TOPIC.match(topic) or _WATCH_TOPIC.match(topic):
-        return POINT_STAMPED
-    return None
+    """The message type the schema (:data:`vessel_sim.topics.SCHEMA`) gives a recorded topic; None outside it."""
+    c = T.classify(topic)
+    return c[0].msg_type if c is not None and c[0].recorded else None
 
 
 class _Stream:
@@ -893,7 +875,7 @@ def read_recording(path, *, topics=None) -> Recording:
         if T.TRIAL not in present or present[T.TRIAL]["count"] == 0:
             raise RecordingError(f"{path}: not a recording/1 recording: /trial is missing (topics: "
                                  f"{', '.join(present) or 'none'})")
-        if T.POSE not in present and not any(_IMU_TOPIC.match(t) for t in present):
+        if T.POSE not in present and not any(T.BY_KEY["imu"].match(t) is not None for t in present):
             raise RecordingError(f"{path}: neither /vessel/pose nor any /vessel/points/<name>/imu topic: nothing to "
                                  "analyse")
         series = [t for t in present if _expected_type(t) in _N_F64]
@@ -917,7 +899,7 @@ def read_recording(path, *, topics=None) -> Recording:
                         streams[topic].add_all(datas)
                     elif len(datas):
                         first = datas[0].tobytes() if isinstance(datas, np.ndarray) else datas[0]
-                        strings[topic] = _unpack_string(first, topic)
+                        strings[topic] = unpack_string(first, topic)
                         extra_strings[topic] += len(datas) - 1
             else:
                 for conn, _, data in reader.messages(connections=conns):
@@ -925,7 +907,7 @@ def read_recording(path, *, topics=None) -> Recording:
                     if s is not None:
                         s.add(data)
                     elif strings[conn.topic] is None:
-                        strings[conn.topic] = _unpack_string(data, conn.topic)
+                        strings[conn.topic] = unpack_string(data, conn.topic)
                     else:
                         extra_strings[conn.topic] += 1
             decoded = {t: s.result() for t, s in streams.items()}
@@ -987,16 +969,17 @@ def read_recording(path, *, topics=None) -> Recording:
     rec = Recording(vessel_yaml=strings[T.DESCRIPTION], trial=trial, heading_convention=hc, pose=None, twist=None,
                     start_time_ns=t0, metadata=info, defects=defects)
     for topic, (stamps, v) in decoded.items():
-        if topic == T.POSE:
+        kind, name = T.classify(topic) or (None, "")
+        key = kind.key if kind is not None else None
+        if key == "pose":
             rpy = rpy_from_quaternion(v[:, 3:7])
             pose6 = np.column_stack([v[:, :3], _unwrap_finite(rpy[:, 0]), rpy[:, 1], _unwrap_finite(rpy[:, 2])])
             nans(topic, v[:, :7])
             rec.pose = (times(topic, stamps, WORLD), pose6)
-        elif topic == T.TWIST:
+        elif key == "twist":
             nans(topic, v)
             rec.twist = (times(topic, stamps, WORLD), v.copy())
-        elif m := _IMU_TOPIC.match(topic):
-            name = m.group(1)
+        elif key == "imu":
             q, o_cov, w, w_cov, f, f_cov = v[:, 0:4], v[:, 4], v[:, 13:16], v[:, 16], v[:, 25:28], v[:, 29]
             nans(topic, np.hstack([f, w]))
             w, f = w.copy(), f.copy()
@@ -1006,14 +989,13 @@ def read_recording(path, *, topics=None) -> Recording:
             rpy[o_cov == -1.0] = np.nan
             rec.imu[name] = (times(topic, stamps, name), f, w)
             rec.imu_rpy[name] = rpy
-        elif (m := _PROBE_TOPIC.match(topic)) or (mw := _WATCH_TOPIC.match(topic)):
+        elif key in ("probe", "relative"):
             # probes and watch points share the PointStamped layout: x, y position (constant), z elevation
-            name = (m or mw).group(1)
             xy = v[0, :2].copy() if len(v) else np.full(2, np.nan)
             note(topic, "position_varies", np.count_nonzero(np.any(v[:, :2] != xy, axis=1)))
             nans(topic, v[:, 2])
             t_s = times(topic, stamps, WORLD)
-            if m:
+            if key == "probe":
                 rec.probes[name] = (t_s, xy, v[:, 2].copy())
             else:
                 rec.relative[name] = (t_s, v[:, 2].copy())

@@ -61,10 +61,10 @@ import numpy as np
 import yaml
 
 from . import DOF_NAMES
-from .decay import _jsonable
+from .jsonsafe import json_safe
 from .effects import EFFECT_IDS, LIBRARY, EffectError, apply_effect
 from .errors import VtwinError
-from .locate import LocateResult, TrialData, _wave_band, _wave_probe, locate, recorded_channels, replay_twin
+from .locate import LocateResult, TrialData, probe_wave_band, trial_wave_probe, locate, recorded_channels, replay_twin
 from .model import build_model, derived_database
 from .parallel import fork_map, resolve_jobs
 from .timedomain import TimeDomainTwin
@@ -278,8 +278,8 @@ class Workspace:
         band = None
         if tr.kind != "decay" and tr.probes:
             try:
-                _, (tp, _, eta) = _wave_probe(tr)
-                band = _wave_band(np.asarray(tp, float), np.asarray(eta, float), float(self.base.ds.omega.min()),
+                _, (tp, _, eta) = trial_wave_probe(tr)
+                band = probe_wave_band(np.asarray(tp, float), np.asarray(eta, float), float(self.base.ds.omega.min()),
                                   float(self.base.ds.omega.max()), 1e-3)
             except VtwinError:
                 band = None
@@ -1078,7 +1078,7 @@ class _LeverArm(_Hypothesis):
             notes.append("not resolved by these trials, left as the vessel file has it: "
                          + ", ".join(f"{ax} (sd {v:.2g} m)" for ax, v in unres))
         return _Fit(p, {"offset_m": [float(x) for x in sd]}, self._doc({"point": self.point, "offset_m": dr.tolist()}),
-                    z if math.isfinite(z) else math.nan, notes)
+                    z if math.isfinite(z) else math.nan, notes, sd_parts={"offset_m": {"axes": 0.0}})
 
     @property
     def label(self):
@@ -1209,7 +1209,7 @@ class Candidate:
         if self.sd_sources:
             out["uncertainty_sources"] = self.sd_sources
             out["resolution"] = self.resolution()
-        return _jsonable(out)
+        return json_safe(out)
 
 
 @dataclass
@@ -1238,7 +1238,7 @@ class Diagnosis:
         return [c.effect for c in self.selected]
 
     def to_report(self, *, updated_twin: str | None) -> dict:
-        return _jsonable({
+        return json_safe({
             "schema": SCHEMA,
             "mismatches": [m.to_json() for m in self.mismatches],
             "candidates": [c.to_json() for c in self.candidates],
@@ -1680,6 +1680,43 @@ _SOURCE_TEXT = {
 }
 
 
+_TRADE_OFF = {  # what separates two parameters fitted side by side
+    frozenset({"roll_quadratic_N_m_s2_rad2", "roll_linear_fraction_change"}):
+        "decays from a wider range of heels separate them (linear damping is the same at every amplitude, "
+        "quadratic grows with it)",
+    frozenset({"roll_stiffening_above_knuckle", "roll_knuckle_deg"}):
+        "decays from heels well above the knuckle separate them",
+}
+
+
+# the rotations whose accelerations show a lever arm along each axis (alpha x dr): x in pitch and yaw,
+# y in roll and yaw, z in roll and pitch
+_LEVER_ROTATIONS = {"x": "pitch or yaw", "y": "roll or yaw", "z": "roll or pitch"}
+
+
+def _vector_resolution(k: str, v: list, u: list) -> dict:
+    """Resolution of a fitted position offset: the length of its sd (fitted axes) against the offset's."""
+    fitted = [(ax, float(x)) for ax, x in zip("xyz", u) if x is not None and math.isfinite(float(x))]
+    length = math.hypot(*[float(x) for x in v])
+    sd = math.hypot(*[x for _, x in fitted]) if fitted else math.inf
+    rel = sd / length if length > 0 else math.inf
+    left = [ax for ax, x in zip("xyz", u) if x is None or not math.isfinite(float(x))]
+    entry = {"relative_sd": rel, "resolved": rel <= RESOLVE_FRACTION and not left,
+             "dominant_source": "axes" if fitted else None}
+    if not entry["resolved"]:
+        bits = []
+        if fitted and rel > RESOLVE_FRACTION:
+            ax, worst = max(fitted, key=lambda a: a[1])
+            bits.append(f"{k} is resolved to +-{sd:.2g} m (1 sd, {100 * rel:.0f} % of its {length:.2g} m) only, "
+                        f"mostly along {ax} (+-{worst:.2g} m): trials with more {_LEVER_ROTATIONS[ax]} motion "
+                        "resolve it")
+        if left:
+            bits.append(f"{', '.join(left)} not resolved by these trials (left as the vessel file has it): "
+                        + "; ".join(f"{ax} needs {_LEVER_ROTATIONS[ax]} motion" for ax in left))
+        entry["why"] = "; ".join(bits)
+    return entry
+
+
 def _resolution(c: Candidate) -> dict:
     """Per parameter with recorded sd sources: its relative sd, whether it is resolved to
     RESOLVE_FRACTION, the dominant source and, when not resolved, why (a sentence)."""
@@ -1687,6 +1724,9 @@ def _resolution(c: Candidate) -> dict:
     folds = (c.held_out or {}).get("fold_parameters") or []
     for k, parts in c.sd_sources.items():
         v, u = c.parameters.get(k), c.uncertainty.get(k)
+        if isinstance(v, list) and isinstance(u, list):  # a position: its sd against the offset's length
+            out[k] = _vector_resolution(k, v, u)
+            continue
         if not (isinstance(v, (int, float)) and isinstance(u, (int, float)) and math.isfinite(u) and v != 0):
             continue
         rel = abs(u) / abs(v)
@@ -1704,8 +1744,10 @@ def _resolution(c: Candidate) -> dict:
                     + (f": {why}" if why else ""))
             for name, r in parts.items():
                 if name.startswith("correlation with ") and math.isfinite(r) and abs(r) >= 0.8:
-                    text += (f"; it trades off against {name[len('correlation with '):]} (correlation {r:+.2f}): "
-                             "trials that excite them differently separate them")
+                    other = name[len("correlation with "):]
+                    text += (f"; it trades off against {other} (correlation {r:+.2f}): "
+                             + _TRADE_OFF.get(frozenset({k, other}), "trials that excite them differently separate "
+                                                                     "them"))
             entry["why"] = text
         out[k] = entry
     return out

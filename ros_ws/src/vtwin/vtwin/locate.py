@@ -50,7 +50,7 @@ from . import DOF_NAMES
 from .errors import VtwinError
 from .parallel import fork_map, resolve_jobs
 from .sysid import (amplitude_dependence, compare_transfer, decay_comparison, default_nperseg, nrmse,
-                    rayleigh_tail, time_lag, transfer_function)
+                    rayleigh_tail, time_lag, transfer_functions)
 from .timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, rotation_matrices
 from .waves import trial_heading_deg, WaveField
 
@@ -258,7 +258,7 @@ def _start_state(t, y, fit_s, n_sigma=3.0):
     return float(c[2]), float(c[1]) if abs(c[1]) > n_sigma * rate_se else 0.0
 
 
-def _wave_band(t, eta, lo, hi, fraction):
+def probe_wave_band(t, eta, lo, hi, fraction):
     """(omega_min, omega_max) of the waves in a probe record: where its Welch spectrum exceeds
     ``fraction`` of the peak, widened by one spectral line each side, clipped to [lo, hi]."""
     if fraction <= 0:
@@ -281,7 +281,7 @@ def _sim_dt(dt_rec, dt_max):
     return dt_rec / max(1, math.ceil(dt_rec / dt_max - 1e-9))
 
 
-def _wave_probe(trial: TrialData):
+def trial_wave_probe(trial: TrialData):
     if not trial.probes:
         raise LocateError(f"trial {trial.name}: a wave trial without a wave probe: the twin cannot be driven by its "
                           "waves (record a probe, or compare statistics only)")
@@ -414,10 +414,10 @@ def replay_twin(model, ds, trial: TrialData, *, twin: TimeDomainTwin | None = No
     else:
         if trial.heading_rad is None:
             raise LocateError(f"trial {trial.name}: no wave heading (trial heading_deg): the twin cannot be driven")
-        pname, (tp, xy, eta_p) = _wave_probe(trial)
+        pname, (tp, xy, eta_p) = trial_wave_probe(trial)
         tp = np.asarray(tp, float)
         env = model.vessel.environment
-        lo, hi = _wave_band(tp, eta_p, float(ds.omega.min()), float(ds.omega.max()), wave_band_fraction)
+        lo, hi = probe_wave_band(tp, eta_p, float(ds.omega.min()), float(ds.omega.max()), wave_band_fraction)
         wf = WaveField.from_record(tp, eta_p, heading=trial.heading_rad, probe_xy=tuple(np.asarray(xy, float)),
                                    omega_min=lo, omega_max=hi, g=env.gravity, water_depth=env.water_depth)
         # sim time s <-> record time tp[0] - warmup + s: the periodic reconstruction run earlier
@@ -624,12 +624,16 @@ def _locate_trial(tr, model, ds, td, run, *, n_sigma, max_lag_s, nrmse_margin, m
     df = 2 * math.pi / (nps * float(np.median(np.diff(t))))
     bands = _bands(model, ds, df)
     roll_band = bands.get("roll", roll_band)
-    for c, (tc, y) in chans.items():
-        if not np.isfinite(y).all() or tc.size != t.size:
-            continue
+    usable = [c for c, (tc, y) in chans.items() if np.isfinite(y).all() and tc.size == t.size]
+    try:  # every channel against the one wave record: its segments are transformed once
+        est = transfer_functions(t, eta, [v for c in usable for v in (chans[c][1], twin_ch[c])], nperseg=nps)
+        pairs = {c: (est[2 * i], est[2 * i + 1]) for i, c in enumerate(usable)}
+    except VtwinError:
+        pairs = {}  # one channel's defect: each on its own below, so that the others still count
+    for c in usable:
+        y = chans[c][1]
         try:
-            er = transfer_function(t, eta, y, nperseg=nps)
-            et = transfer_function(t, eta, twin_ch[c], nperseg=nps)
+            er, et = pairs[c] if c in pairs else transfer_functions(t, eta, [y, twin_ch[c]], nperseg=nps)
             cmp = compare_transfer(er, et, bands_rad_s=list(bands.values()), n_sigma=n_sigma)
         except VtwinError as e:
             notes.append(f"{tr.name}/{c}: no transfer function: {e}")
