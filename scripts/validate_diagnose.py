@@ -173,7 +173,8 @@ def main(argv=None) -> int:
         sc = f"{r['score']:.3f}" if r["score"] is not None else "-"
         tm = f"{r['time']:.0f}" if r["time"] else "-"
         lines.append(f"| {r['case']} (`{r['dir']}`) | {r['seed']} | {r['concealed']} | {r['selected']} | {r['rank'] or '-'} | {sc} "
-                     f"| {r['param']} | {r['conc']} | {r['rec']} | {r['resolution']} | {r['roll']} | {r['sindy']} | {tm} |")
+                     f"| {r['param']} | {r['conc']} | {r['rec']} | {r['resolution']} | {r['roll']} | {r['sindy']} "
+                     f"| {tm} |")
     lines += [
         "",
         "Held-out score: the share of the twin's excess misfit (above the noise floor) on the channels the effect "

@@ -245,7 +245,8 @@ def write_page(path: Path, rows: list) -> None:
         stated = [r for r in sel if not r["param_ok"] and (r.get("resolution") or "").startswith("not resolved")]
         silent = [r for r in sel if not r["param_ok"] and r not in stated]
         false_alarm = [r for r in sel if r["param_ok"] and (r.get("resolution") or "").startswith("not resolved")]
-        lines.append(f"Of the {len(sel)} cases whose concealed effect was selected first: {len(sel) - len(stated) - len(silent)} "
+        lines.append(f"Of the {len(sel)} cases whose concealed effect was selected first: "
+                     f"{len(sel) - len(stated) - len(silent)} "
                      f"within 10 %, {len(stated)} outside it with the report saying the parameter is not resolved to "
                      f"10 % and why (its sd, and the source that dominates it: `vtwin.diagnose._resolution`), "
                      f"{len(silent)} outside it without such a statement"

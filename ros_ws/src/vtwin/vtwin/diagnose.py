@@ -581,8 +581,8 @@ class _Fit:
     doc: dict
     null_sigma: float = math.nan  # |theta - null| / sigma of the main parameter (NaN: no parameter)
     notes: list = field(default_factory=list)
-    # what each parameter's sd is made of: {parameter: {source: sd}} (sources: SD_SOURCES), so that a
-    # report can say why a parameter is not resolved
+    # what each parameter's sd is made of: {parameter: {source: sd}} (the sources of _SOURCE_TEXT, and
+    # "correlation with <other>"), so that a report can say why a parameter is not resolved
     sd_parts: dict = field(default_factory=dict)
 
 
@@ -594,6 +594,7 @@ def _gn_parts(parts: dict, k: int) -> dict:
         if v is not None and math.isfinite(float(v[k])):
             out[src] = float(v[k])
     return out
+
 
 class _Hypothesis:
     """An effect with its fitting strategy.  ``channels(c)``: the channels it can change."""
@@ -954,7 +955,8 @@ class _Mooring(_Hypothesis):
         sd = float(_gn_std(self.ws, make, [x], [0.01], waves, self.channels, parts)[0])
         return _Fit({"stiffness_factor": 10**x}, {"stiffness_factor": 10**x * math.log(10) * sd}, make(x),
                     abs(x) / sd if sd > 0 else math.nan,
-                    sd_parts={"stiffness_factor": {k: 10**x * math.log(10) * v for k, v in _gn_parts(parts, 0).items()}})
+                    sd_parts={"stiffness_factor": {k: 10**x * math.log(10) * v
+                                                   for k, v in _gn_parts(parts, 0).items()}})
 
 
 class _LeverArm(_Hypothesis):
@@ -1078,7 +1080,7 @@ class _LeverArm(_Hypothesis):
             notes.append("not resolved by these trials, left as the vessel file has it: "
                          + ", ".join(f"{ax} (sd {v:.2g} m)" for ax, v in unres))
         return _Fit(p, {"offset_m": [float(x) for x in sd]}, self._doc({"point": self.point, "offset_m": dr.tolist()}),
-                    z if math.isfinite(z) else math.nan, notes, sd_parts={"offset_m": {"axes": 0.0}})
+                    z if math.isfinite(z) else math.nan, notes, sd_parts={"offset_m": {}})
 
     @property
     def label(self):

@@ -45,8 +45,8 @@ from .criteria import CriteriaSet
 from .operability import predict
 from .sea_state import DEFAULT as DEFAULT_SEA
 
-__all__ = ["HsLimit", "limiting_sea_state", "limiting_hs", "LimitTable", "limiting_hs_table", "scatter_operability", "plot_limits", "DEFAULT_TP_GRID_S",
-           "DEFAULT_HEADINGS_DEG"]
+__all__ = ["HsLimit", "limiting_sea_state", "limiting_hs", "LimitTable", "limiting_hs_table", "scatter_operability",
+           "plot_limits", "DEFAULT_TP_GRID_S", "DEFAULT_HEADINGS_DEG"]
 
 DEFAULT_TP_GRID_S = (5.0, 6.0, 7.0, 8.2, 9.0, 10.0, 11.0, 12.0, 14.0, 16.0)
 DEFAULT_HEADINGS_DEG = tuple(float(h) for h in range(0, 360, 15))
