@@ -44,7 +44,7 @@ def test_simulate_json_and_recording(capsys, tmp_path):
         assert set(ds.point.values) == set(rec.imu)
     assert np.allclose(f_file, f, atol=1e-9)
     # re-running into the same directory is refused unless --overwrite
-    assert main(["simulate", "wtiv", "--duration-s", "20", "--out", str(out)]) == 2
+    assert main(["simulate", "wtiv", "--duration-s", "80", "--out", str(out)]) == 2
     assert "overwrite" in capsys.readouterr().err
 
 
@@ -57,7 +57,7 @@ def test_decay_json(capsys):
 
 
 @pytest.mark.parametrize("argv, msg", [
-    (["simulate", "wtiv", "--duration-s", "50", "--dt-s", "2.0"], "dt_s"),
+    (["simulate", "wtiv", "--duration-s", "80", "--dt-s", "2.0"], "dt_s"),
     (["simulate", "wtiv", "--duration-s", "50", "--hs-m", "0"], "vtwin decay"),
     (["decay", "wtiv", "--dof", "heave", "--initial-deg", "3"], "--initial-m"),
     (["decay", "wtiv", "--dof", "roll", "--initial-deg", "5", "--wells", "dynamic"], "opening_area_m2"),
@@ -72,5 +72,16 @@ def test_the_core_cli_alone_refuses_to_write_a_recording(tmp_path, capsys):
     # the core imports no adapter package: simulate --out needs the writer the top command line gives it
     from vtwin.cli import main as core_main
 
-    assert core_main(["simulate", "wtiv", "--duration-s", "20", "--out", str(tmp_path / "rec")]) == 2
+    assert core_main(["simulate", "wtiv", "--duration-s", "80", "--out", str(tmp_path / "rec")]) == 2
     assert "ROS adapter" in capsys.readouterr().err and not (tmp_path / "rec").exists()
+
+
+def test_a_run_no_longer_than_its_skipped_start_is_refused_before_it_runs(capsys):
+    # `vtwin simulate wtiv --duration-s 20` used to run, then fail in the statistics with numpy's "zero-size
+    # array to reduction operation maximum" (the default --skip-s is 60 s)
+    from vtwin.cli import main as core_main
+
+    assert core_main(["simulate", "wtiv", "--duration-s", "20"]) == 2
+    err = capsys.readouterr().err
+    assert "--duration-s 20 s is not longer than --skip-s 60 s" in err and "zero-size" not in err
+    assert core_main(["simulate", "wtiv", "--duration-s", "20", "--skip-s", "nan"]) == 2

@@ -361,6 +361,12 @@ def cmd_simulate(args):
              "seed": args.seed, "nonlinear": args.nonlinear, "source": "vtwin simulate"}
     if kind == "regular":
         trial.update(amplitude_m=args.regular_amplitude_m, period_s=args.regular_period_s)
+    # checked once the other arguments are (waves, step), before anything is written or run
+    if not (math.isfinite(args.skip_s) and args.skip_s >= 0):
+        raise VtwinError(f"--skip-s {args.skip_s} must be a finite number of seconds >= 0")
+    if math.isfinite(args.duration_s) and args.duration_s <= args.skip_s:
+        raise VtwinError(f"--duration-s {args.duration_s:g} s is not longer than --skip-s {args.skip_s:g} s (the "
+                         "start-up left out of the statistics): nothing would be left; run longer or lower --skip-s")
     writer = None
     if args.out:
         if getattr(args, "recording_sink", None) is None:  # the core imports no adapter package
