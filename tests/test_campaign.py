@@ -91,6 +91,7 @@ def test_default_cases_cover_the_issue():
     assert CASES["dual_draft_nonlinear_restoring"].vessel == "dual_draft"
 
 
+@pytest.mark.slow  # 2-8 s per case: every concealed campaign generated
 @pytest.mark.parametrize("cid", list(CASES))
 def test_case_recordings_truth_and_description(gen, cid):
     res, setup, trials = gen(cid)

@@ -17,6 +17,7 @@ def test_dispersion_roots():
         assert -k * math.tan(k * 20.0) == pytest.approx(1.0 / 9.81, rel=1e-9)
 
 
+@pytest.mark.slow  # 6-7 s per frequency: the eigenfunction series to convergence
 @pytest.mark.parametrize("omega", [0.3, 0.9, 2.0])
 def test_truncation_converges_and_energy_is_conserved(omega):
     r = heave_coefficients(omega, 5.0, 5.0, 20.0)

@@ -355,6 +355,9 @@ def test_twin_on_a_moved_database_reuses_the_parent_fit(monkeypatch):
     from vtwin.timedomain import _FIT_CACHE, TimeDomainTwin, decay_test
     from vtwin.vessel import load_vessel
 
+    # a fit of this very variant left in the process cache by an earlier test (a wtiv KG + 0.5 m diagnosis)
+    # would be taken instead of the moved one: start from an empty cache
+    _FIT_CACHE.clear()
     base = build_model("wtiv")
     ds = load_database(base, build=False)
     TimeDomainTwin(base, ds).radiation  # the parent's fit, cached
