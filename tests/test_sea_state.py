@@ -37,14 +37,13 @@ def test_the_cli_defaults_are_the_same():
     from vtwin.cli import build_parser
 
     ap = build_parser()
-    for cmd in (["simulate", "wtiv"], ["rao", "wtiv"]):
-        try:
-            a = ap.parse_args(cmd)
-        except SystemExit:  # a command without these arguments
-            continue
+    checked = 0
+    for cmd in (["simulate", "wtiv"], ["response", "wtiv", "--heading-deg", "90"]):  # (rao takes no sea state)
+        a = ap.parse_args(cmd)
         for name in ("hs_m", "tp_s", "gamma"):
-            if hasattr(a, name):
-                assert getattr(a, name) == getattr(DEFAULT, name), (cmd, name)
+            assert getattr(a, name) == getattr(DEFAULT, name), (cmd, name)
+            checked += 1
+    assert checked == 6
 
 
 def test_the_node_declares_every_ranged_value_from_the_one_table():

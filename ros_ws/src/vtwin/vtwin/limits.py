@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .criteria import CriteriaSet
+from .criteria import STANDARD_GRAVITY, CriteriaSet
 from .operability import predict
 from .sea_state import DEFAULT as DEFAULT_SEA
 
@@ -50,10 +50,8 @@ __all__ = ["HsLimit", "limiting_sea_state", "limiting_hs", "LimitTable", "limiti
 
 DEFAULT_TP_GRID_S = (5.0, 6.0, 7.0, 8.2, 9.0, 10.0, 11.0, 12.0, 14.0, 16.0)
 DEFAULT_HEADINGS_DEG = tuple(float(h) for h in range(0, 360, 15))
-HEADINGS_DEG = DEFAULT_HEADINGS_DEG
 HS_MAX_M = 15.0  # upper end of the limiting-Hs search, m
 TOL = 0.01  # tolerance on the utilisation at the limit
-G = 9.80665
 
 
 # ----------------------------------------------------------------------------- limiting Hs
@@ -102,7 +100,7 @@ class HsLimit:
 
 def steepness(hs_m: float, tp_s: float) -> float:
     """Significant steepness ``Hs / (g Tp^2 / 2 pi)`` (deep-water wave length at the peak period)."""
-    return 2 * math.pi * hs_m / (G * tp_s ** 2)
+    return 2 * math.pi * hs_m / (STANDARD_GRAVITY * tp_s ** 2)
 
 
 def _check_heading(heading):
@@ -120,7 +118,7 @@ def _check_heading(heading):
 
 
 def limiting_sea_state(model, ds, criteria: CriteriaSet, mode: str, *, tp_s: float, gamma: float,
-                       headings_deg=HEADINGS_DEG, heading="best", hs_max: float = HS_MAX_M, tol: float = TOL,
+                       headings_deg=DEFAULT_HEADINGS_DEG, heading="best", hs_max: float = HS_MAX_M, tol: float = TOL,
                        exposure_s: float | None = None) -> HsLimit:
     """The significant wave height at which ``mode``'s utilisation reaches 1, with its governing criterion.
 
@@ -233,7 +231,7 @@ def limiting_sea_state(model, ds, criteria: CriteriaSet, mode: str, *, tp_s: flo
 
 
 def limiting_hs(model, ds, criteria: CriteriaSet, mode: str, *, tp_s: float, gamma: float,
-                headings_deg=HEADINGS_DEG, heading="best", hs_max: float = HS_MAX_M,
+                headings_deg=DEFAULT_HEADINGS_DEG, heading="best", hs_max: float = HS_MAX_M,
                 tol: float = TOL) -> float | None:
     """Significant wave height (m) at which ``mode``'s largest utilisation reaches 1 for a given Tp.
 
