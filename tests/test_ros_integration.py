@@ -274,7 +274,11 @@ def test_replay_equals_live(env, tmp_path):
     rec = NodeProcess("vessel_sim.recorder_node", {"output": str(bag2), "use_sim_time": True,
                                                    "topics": ["^/diagnostics$", "^/operability$"]}, env,
                       tmp_path / "recorder2.log")
-    mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 20.0, "use_sim_time": True, "operability": False},
+    # late_after_s: this test compares values, not timeliness. At 10x a slow machine falls more than 10 s of
+    # data clock behind and the node then (rightly) publishes STALE, which is not comparable (CI, stop 21:
+    # 14 of 33 documents fresh).
+    mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 20.0, "use_sim_time": True, "operability": False,
+                                                      "late_after_s": 3600.0},
                       env, tmp_path / "monitor2.log")
     try:
         assert rec.wait_for("ready:", 60) and mon.wait_for("ready:", 60)
@@ -337,7 +341,8 @@ def test_replay_equals_live(env, tmp_path):
     same = sorted(set(node_docs) & set(core))[1:-2]
     assert len(same) >= 20, (sorted(node_docs)[:3], sorted(core)[:3])
     fresh = [t for t in same if not any(m["level"] == "STALE" for m in node_docs[t]["modes"].values())]
-    assert len(fresh) >= 15  # a late (busy) node publishes STALE: not comparable
+    # STALE now only from a dead input (no message for stale_wall_s of wall time), at the very end
+    assert len(fresh) >= max(15, len(same) - 2), (len(fresh), len(same))
     for t in fresh:
         a, b = node_docs[t], core[t]
         assert a["modes"].keys() == b["modes"].keys() and a["sea_state"] == b["sea_state"], t
