@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""Benchmark of the default BEM settings chosen from the hull (``vtwin.bem_settings``).
+"""Benchmark of the default BEM settings chosen from the hull (``vtwin.hydro.bem_settings``).
 
 For each hull a vessel file without ``hydrodynamics.omega_rad_s`` / ``hydrodynamics.panel_size_m``
-is written to a temporary directory and built with ``vtwin.model.build_model``, which picks the
+is written to a temporary directory and built with ``vtwin.hydro.model.build_model``, which picks the
 default frequency grid (``N`` frequencies over ``[w_lo, w_hi]``, widened to the natural frequencies)
 and panel size ``p``.  Then, each in a child process of its own (``ru_maxrss`` is that process's peak
 resident memory, capytaine's Fortran allocations included, which tracemalloc does not see), the
-database is solved by ``vtwin.bem.solve(**vtwin.model.bem_arguments(model), progress=False)``:
+database is solved by ``vtwin.hydro.bem.solve(**vtwin.hydro.model.bem_arguments(model), progress=False)``:
 
 * ``default``: the file as written, the settings vtwin chose;
 * ``converged``: the same file with explicit ``panel_size_m: 0.6 p`` and
@@ -29,10 +29,10 @@ interpolated in omega to the run's grid (exact here: the converged grid contains
   frequencies against the converged values there (max over A, B, X90, X180 of the same ratio): the
   panel error plus the error of interpolating the 30-point grid.
 
-Each database is also checked by ``vtwin.hydrocheck.check`` (negative damping, non-PSD damping,
+Each database is also checked by ``vtwin.hydro.hydrocheck.check`` (negative damping, non-PSD damping,
 spikes); the frequencies it flags are listed, and the errors are given a second time with them
-dropped from both databases (what ``hydrocheck.repaired`` does in ``vtwin.bem.solve_checked``, the
-path ``vtwin.model.load_database`` takes; ``--checked`` solves with ``solve_checked`` itself).
+dropped from both databases (what ``hydrocheck.repaired`` does in ``vtwin.hydro.bem.solve_checked``, the
+path ``vtwin.hydro.model.load_database`` takes; ``--checked`` solves with ``solve_checked`` itself).
 
 Usage::
 
@@ -150,8 +150,8 @@ def cpu_s() -> float:
 def run_worker(spec_path: str):
     spec = json.loads(Path(spec_path).read_text())
     started, load = time.strftime("%Y-%m-%d %H:%M:%S"), os.getloadavg()[0]
-    from vtwin import bem
-    from vtwin.model import bem_arguments, build_model
+    from vtwin.hydro import bem
+    from vtwin.hydro.model import bem_arguments, build_model
     model = build_model(spec["vessel_file"])
     args = bem_arguments(model)
     bem.import_capytaine()                      # import capytaine before the baseline RSS
@@ -163,7 +163,7 @@ def run_worker(spec_path: str):
     else:
         ds = bem.solve(**args, progress=False)
     solve_s = time.perf_counter() - t0
-    from vtwin import hydrocheck
+    from vtwin.hydro import hydrocheck
     rep = hydrocheck.check(ds, free=model.free)
     beta = np.asarray(ds.wave_direction.values)
     ib = [int(np.argmin(np.abs(beta - np.radians(b)))) for b in (90.0, 180.0)]
@@ -284,7 +284,7 @@ def fmt(x, spec=".3f"):
 
 
 def run_hull(name, tmp: Path, *, coarse: bool, checked: bool):
-    from vtwin.model import build_model
+    from vtwin.hydro.model import build_model
     doc = HULLS[name]()
     hdir = tmp / name
     hdir.mkdir(exist_ok=True)
@@ -377,15 +377,15 @@ def table(hulls, solver):
     lines += ["", f"errors against converged in the wave band, per DOF (max over the band of |run - conv| / max over "
               f"the band of |conv|), databases as {solver} returns them; * > {FLAG:.0%}; - null by symmetry"]
     _err_rows(lines, hulls, "errors", "interp_errors")
-    lines += ["", "the same with the frequencies vtwin.hydrocheck.check flags dropped from both databases (what "
-              "hydrocheck.repaired does; solve_checked, the path of vtwin.model.load_database, first re-solves them "
+    lines += ["", "the same with the frequencies vtwin.hydro.hydrocheck.check flags dropped from both databases (what "
+              "hydrocheck.repaired does; solve_checked, the path of vtwin.hydro.model.load_database, first re-solves them "
               "with a lid half as deep); only the runs with a flagged frequency:"]
     changed = [dict(hu, runs={t: r for t, r in hu["runs"].items()
                               if "errors_checked" in r and (r["flagged_omega"] or
                                                             hu["runs"]["converged"].get("flagged_omega"))})
                for hu in hulls]
     _err_rows(lines, changed, "errors_checked", "interp_errors_checked")
-    lines += ["", "frequencies hydrocheck flags (vtwin.hydrocheck.check on each database):"]
+    lines += ["", "frequencies hydrocheck flags (vtwin.hydro.hydrocheck.check on each database):"]
     for hu in hulls:
         for tag, r in hu["runs"].items():
             for f in r.get("flagged", []):
@@ -402,7 +402,7 @@ def main(argv=None):
     ap.add_argument("--wtiv", action="store_true", help="also the wtiv vessel file without its hydrodynamics block")
     ap.add_argument("--no-coarse", action="store_true", help="skip the 1.4x panel run")
     ap.add_argument("--checked", action="store_true",
-                    help="solve with vtwin.bem.solve_checked (re-solve and drop flagged frequencies) instead of solve")
+                    help="solve with vtwin.hydro.bem.solve_checked (re-solve and drop flagged frequencies) instead of solve")
     ap.add_argument("--save", action="store_true", help="write results/bem_defaults.json and .txt")
     ap.add_argument("--keep", metavar="DIR", help="keep the vessel files and solved arrays in DIR; solves already "
                     "there for the same vessel file are reused (resume an interrupted run; marked in the report)")
@@ -413,7 +413,7 @@ def main(argv=None):
     names = a.hull or (["model_box"] if a.quick else ["box120", "model_box", "box_lb6"])
     if a.wtiv and "wtiv" not in names:
         names.append("wtiv")
-    solver = "vtwin.bem.solve_checked" if a.checked else "vtwin.bem.solve"
+    solver = "vtwin.hydro.bem.solve_checked" if a.checked else "vtwin.hydro.bem.solve"
     report = dict(machine=machine(), load_average_start=os.getloadavg(), started=time.strftime("%Y-%m-%d %H:%M:%S"),
                   method=__doc__.split("\n\n", 1)[1].split("Usage::", 1)[0].strip(), solver=solver,
                   converged_panel_factor=CONVERGED_PANEL, coarse_panel_factor=None if a.no_coarse else COARSE_PANEL,
@@ -428,7 +428,7 @@ def main(argv=None):
             report["hulls"].append(run_hull(name, Path(tmp), coarse=not a.no_coarse, checked=a.checked))
     report["load_average_end"] = os.getloadavg()
     report["total_wall_s"] = time.perf_counter() - t_start
-    lines = [f"default BEM settings (vtwin.bem_settings) against converged ones (panel {CONVERGED_PANEL:g}x, "
+    lines = [f"default BEM settings (vtwin.hydro.bem_settings) against converged ones (panel {CONVERGED_PANEL:g}x, "
              f"2x denser grid) solved in the same run by {solver}",
              f"machine: {report['machine']}; load average {report['load_average_start'][0]:.2f} at start, "
              f"{report['load_average_end'][0]:.2f} at end (the machine is shared); total {report['total_wall_s']:.0f} s",

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmark of the radiation-diffraction solvers: capytaine (through vtwin.bem) and pyHAMS.
+"""Benchmark of the radiation-diffraction solvers: capytaine (through vtwin.hydro.bem) and pyHAMS.
 
 For a box barge (and, with ``--mesh``, a vessel mesh) it solves the same
 problem with
@@ -71,8 +71,8 @@ def box_barge(quick: bool):
     An even number of panels across the beam, so that no panel straddles the centreline and
     the symmetric solve uses exactly the same panels as the plain one.
     """
-    from vtwin import bem
-    from vtwin.mesh import PanelMesh
+    from vtwin.hydro import bem
+    from vtwin.hydro.mesh import PanelMesh
     cpt = bem.import_capytaine()
     if quick:
         size, draft, res = (30.0, 8.0, 6.0), 3.0, (15, 4, 4)
@@ -85,8 +85,8 @@ def box_barge(quick: bool):
 
 def file_mesh(path: str, dz: float):
     """A mesh file read by capytaine (format from the extension), moved up by dz, PanelMesh."""
-    from vtwin import bem
-    from vtwin.mesh import PanelMesh
+    from vtwin.hydro import bem
+    from vtwin.hydro.mesh import PanelMesh
     cpt = bem.import_capytaine()
     m = cpt.load_mesh(path).merged()
     faces = [f if len(f) == 4 else [*f, f[-1]] for f in np.asarray(m.faces).tolist()]
@@ -96,7 +96,7 @@ def file_mesh(path: str, dz: float):
 
 def vessel_mesh(name: str):
     """A reference (or any) vessel's whole-hull mesh in the hydro frame, as the twin solves it."""
-    from vtwin.model import build_model
+    from vtwin.hydro.model import build_model
     return build_model(name).hull_mesh_hydro()
 
 
@@ -128,7 +128,7 @@ def peak_rss_mb() -> float:
 
 
 def worker_capytaine(case, cfg):
-    from vtwin import bem
+    from vtwin.hydro import bem
     mesh = load_case_mesh(case)
     omega, beta = np.asarray(case["omega"]), np.asarray(case["beta"])
     bem.import_capytaine()
@@ -169,7 +169,7 @@ def _write_pnl(path, vertices, faces, title, *, y_symmetry=0, flip=False):
 
 def worker_hams(case, cfg):
     import pyhams.pyhams as ph
-    from vtwin import bem
+    from vtwin.hydro import bem
     mesh = load_case_mesh(case)
     full = bem._to_capytaine_mesh(mesh, mesh.name)
     hull = full.immersed_part()
@@ -250,7 +250,7 @@ def worker_hams(case, cfg):
 
 def worker_leak(case, cfg):
     """RSS after each frequency of raw capytaine with two reflection symmetries (nested matrices)."""
-    from vtwin import bem
+    from vtwin.hydro import bem
     cpt = bem.import_capytaine()
     mesh = load_case_mesh(case)
     hull = bem._to_capytaine_mesh(mesh, mesh.name).immersed_part()
@@ -274,10 +274,10 @@ def worker_leak(case, cfg):
 
 
 def worker_memory(case, cfg):
-    """Peak RSS of vtwin.bem.solve on a larger barge (100 x 20 x 6 m draft, 1.5 m panels) for a grid
+    """Peak RSS of vtwin.hydro.bem.solve on a larger barge (100 x 20 x 6 m draft, 1.5 m panels) for a grid
     of cfg["n_omega"] frequencies: flat in the number of frequencies if nothing accumulates."""
-    from vtwin import bem
-    from vtwin.mesh import PanelMesh
+    from vtwin.hydro import bem
+    from vtwin.hydro.mesh import PanelMesh
     cpt = bem.import_capytaine()
     m = cpt.mesh_parallelepiped(size=(100.0, 20.0, 12.0), resolution=(66, 13, 8), center=(0.0, 0.0, 0.0))
     faces = [f if len(f) == 4 else [*f, f[-1]] for f in np.asarray(m.faces).tolist()]
@@ -440,7 +440,7 @@ def main(argv=None):
                           quick=args.quick, rotation_center=list(args.rotation_center or (0.0, 0.0, 0.0)),
                           omega=omega.tolist(), beta=beta.tolist()))
     for name in args.vessel:
-        from vtwin.model import build_model
+        from vtwin.hydro.model import build_model
         rc = build_model(name).cog_hydro
         cases.append(dict(name=Path(name).stem, mesh=f"vessel:{name}", dz=0.0, quick=args.quick,
                           rotation_center=[float(x) for x in rc], omega=omega.tolist(), beta=beta.tolist()))

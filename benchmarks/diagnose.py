@@ -5,10 +5,10 @@ lengthened to 3 h (10,800 s recorded, 20 Hz, pose + twist + 6 IMUs + probe): thr
 white-noise test and irregular seas at three Hs.  Generated once into a temporary directory.
 
 Timed, in the same process:
-  1. the diagnosis (``vtwin.diagnose.diagnose``: locate, all hypotheses, cross-validation, fits,
+  1. the diagnosis (``vtwin.diagnosis.diagnose.diagnose``: locate, all hypotheses, cross-validation, fits,
      before/after) on the trials already in memory;
   2. reading the recordings (``vessel_sim.recording.read_recording``) and preparing them;
-  3. the baseline: one replay of the twin on every trial (``vtwin.locate.replay_twin``), the least any
+  3. the baseline: one replay of the twin on every trial (``vtwin.diagnosis.locate.replay_twin``), the least any
      sample-by-sample comparison must do.  Reported as the ratio diagnosis / baseline.
 The report.json, plots and .rrd of the CLI are not included (the .rrd of 3 h trials alone is
 ~0.5 GB; ``vessel_sim.diagnose_rrd`` measured ~5 s for 3 h x 40 channels x 3 series).
@@ -27,11 +27,11 @@ from pathlib import Path
 
 import yaml
 
-from vtwin.diagnose import DiagnoseOptions, diagnose
-from vtwin.diagnose_report import prepare_trials
-from vtwin.locate import replay_twin, trial_from_recording
-from vtwin.model import build_model, load_database
-from vtwin.vessel import load_vessel
+from vtwin.diagnosis.diagnose import DiagnoseOptions, diagnose
+from vtwin.diagnosis.diagnose_report import prepare_trials
+from vtwin.diagnosis.locate import replay_twin, trial_from_recording
+from vtwin.hydro.model import build_model, load_database
+from vtwin.hydro.vessel import load_vessel
 
 from vessel_sim.campaign import CAMPAIGNS, default_cases, generate_case
 from vessel_sim.recording import read_recording

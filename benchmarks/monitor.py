@@ -12,7 +12,7 @@ Reported:
   4. the highest rate R (Hz per sensor) one core sustains with 6 IMUs + pose + twist published at R
      and a 1 Hz evaluate, taking the evaluate cost as proportional to the window's sample count:
      R (8 c_add) + E(20 Hz) R / 20 <= 1 s per s;
-  5. evaluate with one wave probe (sea state by ``vtwin.operability.estimate_sea_state``; cached
+  5. evaluate with one wave probe (sea state by ``vtwin.ops.operability.estimate_sea_state``; cached
      between evaluates while the probe has no new samples, so this is the cost with new data).
 
 Usage: python benchmarks/monitor.py [--repeat N] [--save]   (--save writes results/monitor.json/.txt)
@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from vtwin.criteria import load_criteria
-from vtwin.monitor import MonitorConfig, MotionMonitor
-from vtwin.vessel import load_vessel
+from vtwin.ops.criteria import load_criteria
+from vtwin.ops.monitor import MonitorConfig, MotionMonitor
+from vtwin.hydro.vessel import load_vessel
 
 from _machine import machine  # noqa: E402 -- benchmarks/ is the script's directory
 

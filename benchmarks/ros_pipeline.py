@@ -67,7 +67,7 @@ class Harness:
         from sensor_msgs.msg import Imu
         from std_msgs.msg import String
         from vessel_sim.ros_common import DATA, LATCHED
-        from vtwin.vessel import load_vessel
+        from vtwin.hydro.vessel import load_vessel
 
         rclpy.init()
         self.rclpy = rclpy

@@ -21,10 +21,10 @@ import tracemalloc
 from pathlib import Path
 
 
-from vtwin.model import build_model, load_database
-from vtwin.spectra import jonswap
-from vtwin.timedomain import SimulationOptions, TimeDomainTwin
-from vtwin.waves import WaveField
+from vtwin.hydro.model import build_model, load_database
+from vtwin.signals.spectra import jonswap
+from vtwin.dynamics.timedomain import SimulationOptions, TimeDomainTwin
+from vtwin.hydro.waves import WaveField
 
 from _machine import machine  # noqa: E402 -- benchmarks/ is the script's directory
 
@@ -76,7 +76,7 @@ def main(argv=None):
                  f"-> state space is {rtf_lin / rtf_conv:.0f}x faster")
 
     # ---- 3: nonlinear on dual_draft
-    from vtwin.nonlinear import NonlinearHydro
+    from vtwin.hydro.nonlinear import NonlinearHydro
 
     md = build_model("dual_draft")
     td = TimeDomainTwin(md, load_database(md, build=False))

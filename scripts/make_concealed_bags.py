@@ -24,7 +24,7 @@ for sub in ("ros_ws/src/vtwin", "ros_ws/src/vessel_sim"):
     if str(ROOT / sub) not in sys.path:
         sys.path.insert(0, str(ROOT / sub))
 
-from vtwin.errors import VtwinError  # noqa: E402
+from vtwin.base.errors import VtwinError  # noqa: E402
 
 from vessel_sim.campaign import default_cases, generate_campaign  # noqa: E402
 

@@ -3,7 +3,7 @@
 
 Neither paper publishes hull lines, so the lines are ours: a parametric
 hull form whose free parameters are fitted (least squares) so that the
-hydrostatics computed by ``vtwin.hydrostatics`` reproduce the papers' Table 1.
+hydrostatics computed by ``vtwin.hydro.hydrostatics`` reproduce the papers' Table 1.
 The fitted parameters, targets and achieved values are written into each
 vessel file's header, so every number there is traceable.
 
@@ -25,8 +25,8 @@ from scipy.optimize import least_squares
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "ros_ws/src/vtwin"))
 
-from vtwin.hydrostatics import HydrostaticModel  # noqa: E402
-from vtwin.vessel import OffsetsHull, load_vessel  # noqa: E402
+from vtwin.hydro.hydrostatics import HydrostaticModel  # noqa: E402
+from vtwin.hydro.vessel import OffsetsHull, load_vessel  # noqa: E402
 
 VESSELS = ROOT / "ros_ws/src/vtwin/vtwin/data/vessels"
 

@@ -57,7 +57,7 @@ def _param_row(effect, truth, cand):
 
 
 def _resolution_cell(cand, pname) -> str:
-    """What the report says of the main parameter's resolution (vtwin.diagnose._resolution), kept effects only."""
+    """What the report says of the main parameter's resolution (vtwin.diagnosis.diagnose._resolution), kept effects only."""
     if cand is None or not cand.get("kept"):
         return "-"
     key = pname.split(" ")[0]  # "offset_m of P3_..." -> offset_m

@@ -83,7 +83,7 @@ def _score(truth, report):
         else:
             err, scale = abs(got - conc), abs(conc)
         out.update(param=got, sd=sd, param_ok=err <= 0.1 * scale, within_1sd=(sd is not None and err <= sd))
-        # what the report says of the parameter's resolution (vtwin.diagnose._resolution): a kept parameter
+        # what the report says of the parameter's resolution (vtwin.diagnosis.diagnose._resolution): a kept parameter
         # whose sd exceeds 10 % of its value is stated "not resolved", with the source of its sd
         res = (cand.get("resolution") or {}).get(key) if cand.get("kept") else None
         if res is not None:
@@ -248,7 +248,7 @@ def write_page(path: Path, rows: list) -> None:
         lines.append(f"Of the {len(sel)} cases whose concealed effect was selected first: "
                      f"{len(sel) - len(stated) - len(silent)} "
                      f"within 10 %, {len(stated)} outside it with the report saying the parameter is not resolved to "
-                     f"10 % and why (its sd, and the source that dominates it: `vtwin.diagnose._resolution`), "
+                     f"10 % and why (its sd, and the source that dominates it: `vtwin.diagnosis.diagnose._resolution`), "
                      f"{len(silent)} outside it without such a statement"
                      + (f" ({', '.join(r['case'] for r in silent)})" if silent else "")
                      + f"; {len(false_alarm)} within 10 % yet stated not resolved (the sd is the resolution, not the "

@@ -27,7 +27,7 @@ from rosbags.rosbag2.errors import ReaderError
 from vessel_sim import bag as B
 from vessel_sim import recording as R
 from vessel_sim import topics as T
-from vtwin.errors import RecordingError
+from vtwin.base.errors import RecordingError
 
 with warnings.catch_warnings():  # mcap_ros2 0.6 warns about its own deprecated ROS 1 import
     warnings.simplefilter("ignore", DeprecationWarning)

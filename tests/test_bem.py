@@ -1,4 +1,4 @@
-"""Tests of vtwin.bem, the capytaine adapter.
+"""Tests of vtwin.hydro.bem, the capytaine adapter.
 
 Tiers (shared/STYLE.md section 5): reference data with provenance (Hulme's
 floating hemisphere), analytical limits (infinite-frequency heave of the
@@ -17,10 +17,10 @@ import logging
 import numpy as np
 import pytest
 
-from vtwin import bem, hydrodb
-from vtwin.errors import HydroDatabaseError
-from vtwin.mesh import PanelMesh
-from vtwin.validation_hulls import HULME_HEAVE
+from vtwin.hydro import bem, hydrodb
+from vtwin.base.errors import HydroDatabaseError
+from vtwin.hydro.mesh import PanelMesh
+from vtwin.pages.validation_hulls import HULME_HEAVE
 
 RHO = 1025.0
 G = 9.81
@@ -56,7 +56,7 @@ def diag(ds, var, dof):
 # ---------------------------------------------------------------------------------------------
 
 # Hulme, A. (1982), heave of the floating hemisphere: the table and its provenance are in
-# vtwin.validation_hulls (the hull-family page compares the buoy's default database with it too).
+# vtwin.pages.validation_hulls (the hull-family page compares the buoy's default database with it too).
 # Tolerance: mesh convergence.  With this 20 x 40 sphere (400 immersed panels, lid on) capytaine
 # is 0.4-1.8 % above Hulme at every K R (A 1.4-1.7 %, B 0.4-1.8 %); 900 panels give about
 # 0.6-1.3 %, 1600 panels 0.5-1.0 % (measured while writing this test): the bias of flat
@@ -200,7 +200,7 @@ def test_phase_is_relative_to_the_origin_and_asymmetric_mesh_falls_back(caplog):
     omega = np.array([0.6, 1.2])
     common = dict(omega=omega, lid=False, wave_directions=BARGE_BETA)
     centred = solve_barge(rotation_center=(0.0, 0.0, -1.0), **common)
-    with caplog.at_level(logging.WARNING, logger="vtwin.bem"):
+    with caplog.at_level(logging.WARNING, logger="vtwin.hydro.bem"):
         moved = solve_barge(mesh=box(shift=(x0, y0)), rotation_center=(x0, y0, -1.0), **common)
     assert moved.attrs["symmetry"] == "none"
     assert any("not port/starboard symmetric" in r.getMessage() for r in caplog.records)

@@ -28,10 +28,10 @@ from vessel_sim.campaign import (
     truth_setup,
 )
 from vessel_sim.recording import read_recording
-from vtwin.decay import analyse_decay
-from vtwin.model import build_model
-from vtwin.timedomain import point_kinematics
-from vtwin.vessel import load_vessel, parse_vessel
+from vtwin.signals.decay import analyse_decay
+from vtwin.hydro.model import build_model
+from vtwin.dynamics.timedomain import point_kinematics
+from vtwin.hydro.vessel import load_vessel, parse_vessel
 
 CASES = default_cases()
 ROLL = 3
@@ -291,7 +291,7 @@ def test_control_matches_the_twin_within_the_noise(gen):
         rf = rec.imu["P1_main_crane_rest"][1] - k["specific_force"]
         assert np.std(rf, axis=0) == pytest.approx([s.accel_noise_m_s2] * 3, rel=0.12)
         if tr.has_waves:
-            from vtwin.timedomain import wave_ramp
+            from vtwin.dynamics.timedomain import wave_ramp
 
             t = run.t[sel]
             eta = waves.elevation(t) * wave_ramp(t, opts.ramp_s)
@@ -332,7 +332,7 @@ def test_bad_cases_say_what_is_wrong():
 
 
 def test_truth_database_reuses_or_moves_the_twins():
-    from vtwin.model import load_database
+    from vtwin.hydro.model import load_database
 
     twin = load_vessel("wtiv")
     tm = build_model(twin)

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from vtwin.cli import main
-from vtwin.model import build_model, shipped_database_path
+from vtwin.hydro.model import build_model, shipped_database_path
 
 
 def _json(capsys, argv):

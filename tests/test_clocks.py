@@ -1,12 +1,12 @@
-"""Per-trial clock slips found from the data alone (vtwin.clocks), on closed-form roll records."""
+"""Per-trial clock slips found from the data alone (vtwin.signals.clocks), on closed-form roll records."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from vtwin.clocks import correct_clock_slips, stream_lags
-from vtwin.locate import TrialData
+from vtwin.signals.clocks import correct_clock_slips, stream_lags
+from vtwin.diagnosis.locate import TrialData
 
 
 def _trial(name, pose_lag_s, seed, fs=10.0, dur=600.0, imu_lag_s=None):

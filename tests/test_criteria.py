@@ -1,4 +1,4 @@
-"""Tests of vtwin.criteria: formulas (MSI, W_f, MSDV, MII), the criteria file, evaluation."""
+"""Tests of vtwin.ops.criteria: formulas (MSI, W_f, MSDV, MII), the criteria file, evaluation."""
 
 import math
 from dataclasses import replace
@@ -8,10 +8,10 @@ import pytest
 import yaml
 from scipy import signal
 
-from vtwin import criteria as cr
-from vtwin.criteria import ChannelStatistics, CriteriaError, load_criteria, parse_criteria
-from vtwin.errors import VtwinError
-from vtwin.vessel import load_vessel
+from vtwin.ops import criteria as cr
+from vtwin.ops.criteria import ChannelStatistics, CriteriaError, load_criteria, parse_criteria
+from vtwin.base.errors import VtwinError
+from vtwin.hydro.vessel import load_vessel
 
 G = cr.STANDARD_GRAVITY
 

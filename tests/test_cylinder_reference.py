@@ -1,4 +1,4 @@
-"""The eigenfunction-matching reference of the truncated vertical cylinder (vtwin.cylinder_reference)."""
+"""The eigenfunction-matching reference of the truncated vertical cylinder (vtwin.hydro.cylinder_reference)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from vtwin.cylinder_reference import heave_coefficients, wavenumbers
+from vtwin.hydro.cylinder_reference import heave_coefficients, wavenumbers
 
 
 def test_dispersion_roots():

@@ -1,4 +1,4 @@
-"""Free-decay analysis (vtwin.decay): log decrement (001_... Eq. 1), period, linear + quadratic damping."""
+"""Free-decay analysis (vtwin.signals.decay): log decrement (001_... Eq. 1), period, linear + quadratic damping."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from vtwin.decay import DecayAnalysisError, analyse_decay
-from vtwin.errors import VtwinError
+from vtwin.signals.decay import DecayAnalysisError, analyse_decay
+from vtwin.base.errors import VtwinError
 
 T_N = 10.0  # undamped natural period of the synthetic records, s (a roll-like period)
 W_N = 2.0 * math.pi / T_N

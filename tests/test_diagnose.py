@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 import yaml
 
-from vtwin.effects import EFFECT_IDS, EffectError, apply_effect
-from vtwin.errors import VesselFileError
-from vtwin.locate import TrialData
-from vtwin.vessel import load_vessel, parse_vessel
+from vtwin.diagnosis.effects import EFFECT_IDS, EffectError, apply_effect
+from vtwin.base.errors import VesselFileError
+from vtwin.diagnosis.locate import TrialData
+from vtwin.hydro.vessel import load_vessel, parse_vessel
 
 
 def _doc(name="wtiv"):
@@ -72,8 +72,8 @@ def test_vessel_file_simulation_and_sensor_blocks_parse_and_reject_bad_values():
 
 
 def test_twin_channel_honours_a_sensor_time_offset():
-    from vtwin.locate import replay_twin
-    from vtwin.model import build_model, load_database
+    from vtwin.diagnosis.locate import replay_twin
+    from vtwin.hydro.model import build_model, load_database
 
     d = _doc()
     base = build_model(parse_vessel(d))
@@ -89,7 +89,7 @@ def test_twin_channel_honours_a_sensor_time_offset():
 
 
 def test_prepare_trials_repairs_what_it_can_and_says_what_is_missing():
-    from vtwin.diagnose_report import prepare_trials
+    from vtwin.diagnosis.diagnose_report import prepare_trials
 
     t = np.arange(0.0, 100.0, 0.05)
     pose = np.zeros((t.size, 6))
@@ -114,7 +114,7 @@ def test_prepare_trials_repairs_what_it_can_and_says_what_is_missing():
 
 
 def test_model_scale_trial_is_froude_scaled_to_full_scale():
-    from vtwin.diagnose_report import prepare_trials
+    from vtwin.diagnosis.diagnose_report import prepare_trials
 
     lam = 35.0
     t = np.arange(0.0, 400.0, 0.05)

@@ -24,8 +24,8 @@ def _campaign(tmp_path, effect, seed=3):
 
 
 def _diagnose(trials, doc):
-    from vtwin.diagnose import DiagnoseOptions, diagnose
-    from vtwin.diagnose_report import prepare_trials
+    from vtwin.diagnosis.diagnose import DiagnoseOptions, diagnose
+    from vtwin.diagnosis.diagnose_report import prepare_trials
 
     trials, notes, _ = prepare_trials(trials)
     d = diagnose(doc, trials, options=DiagnoseOptions(max_effects=1))
@@ -86,8 +86,8 @@ def test_hypotheses_in_forked_workers_give_the_serial_result(tmp_path):
     import json
     import multiprocessing
 
-    from vtwin.diagnose import DiagnoseOptions, diagnose
-    from vtwin.diagnose_report import prepare_trials
+    from vtwin.diagnosis.diagnose import DiagnoseOptions, diagnose
+    from vtwin.diagnosis.diagnose_report import prepare_trials
 
     case, _ = _campaign(tmp_path, "roll_inertia_error", seed=4)
     trials, doc = _load(case)

@@ -1,4 +1,4 @@
-"""Diagnosis plots (vtwin.diagnose_plots): PNGs of the expected size, the crest-amplitude counter, bad input."""
+"""Diagnosis plots (vtwin.diagnosis.diagnose_plots): PNGs of the expected size, the crest-amplitude counter, bad input."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import struct
 
 import numpy as np
 import pytest
-from vtwin import diagnose_plots as P
-from vtwin.errors import VtwinError
+from vtwin.diagnosis import diagnose_plots as P
+from vtwin.base.errors import VtwinError
 
 DPI = P.DPI
 

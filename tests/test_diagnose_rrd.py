@@ -9,7 +9,7 @@ import pytest
 
 rr = pytest.importorskip("rerun")
 from vessel_sim import diagnose_rrd as D  # noqa: E402
-from vtwin.errors import VtwinError  # noqa: E402
+from vtwin.base.errors import VtwinError  # noqa: E402
 
 CHANNELS = ("P3_fwd_jacking_guide/acc_z", "roll", "P1 main crane/acc_x")
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vtwin.diagnose import _trial_jackknife_std
+from vtwin.diagnosis.diagnose import _trial_jackknife_std
 
 
 def _campaign(rng, theta, n_trials, n_samples, trial_sd, noise_sd):
@@ -64,7 +64,7 @@ def test_replay_cache_drops_the_least_recently_used_variants_first():
     # a Workspace whose replays would outgrow memory keeps the base's and the newest variants' runs
     from types import SimpleNamespace
 
-    from vtwin.diagnose import DiagnoseOptions, Workspace
+    from vtwin.diagnosis.diagnose import DiagnoseOptions, Workspace
 
     ws = object.__new__(Workspace)
     ws.opts = DiagnoseOptions(max_replay_cache_bytes=3 * 8e6)
@@ -87,7 +87,7 @@ def test_a_hypothesis_that_does_not_improve_every_fold_is_not_kept():
     # gains less than min_score / 2 (the bilge80 control that kept a mooring factor: +52 % and -7 %)
     from types import SimpleNamespace
 
-    from vtwin.diagnose import DiagnoseOptions, _reasons
+    from vtwin.diagnosis.diagnose import DiagnoseOptions, _reasons
 
     opts = DiagnoseOptions()
     held = {"score": 0.4, "fold_scores": [0.52, -0.07], "all_channels_excess_before": 1.0,
@@ -104,7 +104,7 @@ def test_a_hypothesis_without_a_fitted_parameter_needs_its_folds_no_worse_only()
     # +95.2 % on its folds (its concealed effect); a fold made worse still rejects it
     from types import SimpleNamespace
 
-    from vtwin.diagnose import DiagnoseOptions, _fold_floor, _GM, _Knuckle, _Nonlinear, _reasons
+    from vtwin.diagnosis.diagnose import DiagnoseOptions, _fold_floor, _GM, _Knuckle, _Nonlinear, _reasons
 
     opts = DiagnoseOptions()
     fitted, free = _Knuckle, _Nonlinear
@@ -122,7 +122,7 @@ def test_a_hypothesis_without_a_fitted_parameter_needs_its_folds_no_worse_only()
 def test_a_parameter_not_resolved_to_10_percent_is_reported_with_the_source_of_its_sd():
     # box100's KG on the truthgen page: 0.668 +- 0.072 m where 0.6 was concealed, the sd set by the
     # twin's own added-mass uncertainty; the report must say so rather than state a value it cannot hold
-    from vtwin.diagnose import RESOLVE_FRACTION, Candidate, _explanation
+    from vtwin.diagnosis.diagnose import RESOLVE_FRACTION, Candidate, _explanation
 
     c = Candidate("gm_error", 0.98, ["decays"], {"kg_offset_m": 0.668, "gm_m": 5.83},
                   {"kg_offset_m": 0.0725, "gm_m": 0.0725}, label="gm_error", eligible=True,
@@ -147,7 +147,7 @@ def test_a_parameter_not_resolved_to_10_percent_is_reported_with_the_source_of_i
 def test_a_strong_trade_off_is_named_with_what_separates_the_two():
     # box100's quadratic roll damping on the truthgen page: +-23 %, its correlation with the linear
     # damping fitted beside it -0.90 (decays from 3 and 6 deg only)
-    from vtwin.diagnose import Candidate
+    from vtwin.diagnosis.diagnose import Candidate
 
     c = Candidate("viscous_roll_damping", 0.8, [], {"roll_quadratic_N_m_s2_rad2": 1.99e9},
                   {"roll_quadratic_N_m_s2_rad2": 4.49e8}, eligible=True,
@@ -162,7 +162,7 @@ def test_a_strong_trade_off_is_named_with_what_separates_the_two():
 
 def test_a_lever_arm_poorly_resolved_along_one_axis_says_which_motion_would_resolve_it():
     # wtiv's P3 on the own-generator page: [0.645, 1.18, -0.786] +- [0.282, 0.0078, 0.006] m in beam seas
-    from vtwin.diagnose import Candidate
+    from vtwin.diagnosis.diagnose import Candidate
 
     c = Candidate("sensor_lever_arm", 0.5, [], {"point": "P3", "offset_m": [0.645, 1.18, -0.786]},
                   {"offset_m": [0.282, 0.0078, 0.006]}, eligible=True, sd_sources={"offset_m": {"axes": 0.0}})

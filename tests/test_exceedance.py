@@ -1,4 +1,4 @@
-"""Exceedance statistics against Rayleigh (vtwin.exceedance; van Kessel & van der Velde Figs. 11-13)."""
+"""Exceedance statistics against Rayleigh (vtwin.signals.exceedance; van Kessel & van der Velde Figs. 11-13)."""
 
 import json
 import math
@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from vtwin.exceedance import (ExceedanceError, exceedance_analysis, fit_weibull_tail, plot_exceedance_analysis,
+from vtwin.signals.exceedance import (ExceedanceError, exceedance_analysis, fit_weibull_tail, plot_exceedance_analysis,
                               weibull_exceedance, weibull_most_probable_max)
-from vtwin.statistics import count_amplitudes
+from vtwin.signals.statistics import count_amplitudes
 
 DT = 0.5
 DURATION = 3 * 3600.0

@@ -1,5 +1,5 @@
-"""Diffracted and radiated free-surface elevation at points (vtwin.bem.free_surface_elevation) and its use
-in the relative wave elevation (vtwin.relative_motion)."""
+"""Diffracted and radiated free-surface elevation at points (vtwin.hydro.bem.free_surface_elevation) and its use
+in the relative wave elevation (vtwin.dynamics.relative_motion)."""
 
 import math
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from test_bem import box
-from vtwin import bem
+from vtwin.hydro import bem
 
 G = 9.81
 RHO = 1025.0
@@ -60,7 +60,7 @@ def test_radiated_wave_carries_the_radiation_damping_power(wall_box):
 
 
 def test_free_surface_points_of_the_reference_vessels():
-    from vtwin.model import build_model, free_surface_points
+    from vtwin.hydro.model import build_model, free_surface_points
 
     p = free_surface_points(build_model("wtiv"))
     assert all(p[f"leg_{n}"]["xy"] is None for n in ("fwd_port", "fwd_stbd", "aft_port", "aft_stbd"))  # in wells
@@ -77,9 +77,9 @@ def test_scattered_rao_interpolates_the_database_exactly_at_its_nodes():
     stays between the neighbours' smooth parts."""
     import xarray as xr
 
-    from vtwin.model import build_model
-    from vtwin.relative_motion import scattered_elevation_rao
-    from vtwin.response import RAO
+    from vtwin.hydro.model import build_model
+    from vtwin.dynamics.relative_motion import scattered_elevation_rao
+    from vtwin.dynamics.response import RAO
 
     m = build_model("wtiv")
     om = np.array([0.5, 1.0])
@@ -107,9 +107,9 @@ def test_shipped_dual_draft_free_surface_raises_the_weather_side():
     sees the standing wave of a wall, 2 |cos(k d)|: an antinode for k d < 0.8 (0.8-1.3 rad/s), where the
     relative elevation must rise above the undisturbed one, and a node at k d = pi/2 (1.7 rad/s). The lee
     side is in the shadow for waves shorter than the beam (1.0-2.0 rad/s, wavelength 15-62 m)."""
-    from vtwin.model import build_model, free_surface_database, load_database
-    from vtwin.relative_motion import elevation_model, relative_elevation_rao
-    from vtwin.response import compute_rao
+    from vtwin.hydro.model import build_model, free_surface_database, load_database
+    from vtwin.dynamics.relative_motion import elevation_model, relative_elevation_rao
+    from vtwin.dynamics.response import compute_rao
 
     m = build_model("dual_draft")
     fs = free_surface_database(m)

@@ -1,4 +1,4 @@
-"""Default BEM settings from the hull (vtwin.bem_settings), database checks (vtwin.hydrocheck),
+"""Default BEM settings from the hull (vtwin.hydro.bem_settings), database checks (vtwin.hydro.hydrocheck),
 and the refusals of impossible settings before any memory is spent."""
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vtwin import bem_settings as bs
-from vtwin import hydrocheck, hydrodb
-from vtwin.errors import VesselFileError
-from vtwin.model import SHIPPED_DIR, build_model, hydro_command, load_database
-from vtwin.vessel import parse_vessel
+from vtwin.hydro import bem_settings as bs
+from vtwin.hydro import hydrocheck, hydrodb
+from vtwin.base.errors import VesselFileError
+from vtwin.hydro.model import SHIPPED_DIR, build_model, hydro_command, load_database
+from vtwin.hydro.vessel import parse_vessel
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -91,13 +91,13 @@ def test_explicit_settings_are_kept():
 ])
 def test_impossible_settings_are_refused_before_memory_is_spent(hydro, what, monkeypatch):
     """Refused while the file is read, before any mesh exists (the 1e-6 m panel used to grow to 11.8 GB)."""
-    import vtwin.hull
+    import vtwin.hydro.hull
 
     def no_mesh(*args, **kwargs):
         raise AssertionError("a mesh was built for settings that should have been refused")
 
-    monkeypatch.setattr(vtwin.hull, "offsets_mesh", no_mesh)
-    monkeypatch.setattr(vtwin.hull, "box_mesh", no_mesh)
+    monkeypatch.setattr(vtwin.hydro.hull, "offsets_mesh", no_mesh)
+    monkeypatch.setattr(vtwin.hydro.hull, "box_mesh", no_mesh)
     doc = copy.deepcopy(BARGE)
     doc["hydrodynamics"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in hydro.items()}
     with pytest.raises(VesselFileError) as e:
@@ -203,7 +203,7 @@ def test_kramers_kronig_of_an_analytic_damping():
 
 def test_one_direction_database_gives_finite_excitation():
     """A database solved for beam seas only (2-D basin tests, many WAMIT runs): no division by zero."""
-    from vtwin.response import excitation_at
+    from vtwin.dynamics.response import excitation_at
 
     ds = hydrodb.load(_shipped()[-1])
     one = ds.isel(wave_direction=[int(np.argmin(np.abs(ds.wave_direction.values - np.pi / 2)))])

@@ -1,6 +1,6 @@
 """Hulls the project was not tuned on, at default settings (issue: any vessel).
 
-The same runs as ``docs/validation_hulls.md`` (``vtwin.validation_hulls``) for three hulls of the family
+The same runs as ``docs/validation_hulls.md`` (``vtwin.pages.validation_hulls``) for three hulls of the family
 (the others are on the page): a flat 120 m barge in deep water, a 0.45 m basin section in 1 m of water and
 a spherical buoy given as a mesh file, whose heave coefficients are checked against Hulme (1982), and a
 truncated vertical cylinder in finite depth given as offsets, checked against the eigenfunction matching of
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import pytest
 
-from vtwin.validation_hulls import hull_family, run_hull
+from vtwin.pages.validation_hulls import hull_family, run_hull
 
 
 @pytest.fixture(scope="module", params=["barge_120x36", "model_section", "buoy_sphere",
@@ -79,7 +79,7 @@ def test_buoy_heave_matches_hulme(hull):
 @pytest.mark.slow
 def test_cylinder_heave_matches_the_eigenfunction_solution(hull):
     # the truncated cylinder's default database (1624 hull panels of 0.625 m) against
-    # vtwin.cylinder_reference (truncation change < 1e-3, see its test).  A33 within 3 % (measured
+    # vtwin.hydro.cylinder_reference (truncation change < 1e-3, see its test).  A33 within 3 % (measured
     # -0.1..-0.9 %).  B33 within 5 % of the largest B33 of the rows (measured -0.9..-3.5 %): constant
     # panels converge to first order in their size, and on this cylinder B33 is low by 3.1 % at 2808
     # panels and 4.3 % at 1248 (capytaine at k0 a 0.6, measured while choosing the case), so the

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import yaml
 
-from vtwin import bem, hydrodb
-from vtwin.model import bem_arguments, build_model, checked_database, load_database
+from vtwin.hydro import bem, hydrodb
+from vtwin.hydro.model import bem_arguments, build_model, checked_database, load_database
 
 from conftest import BOX
 
@@ -69,8 +69,8 @@ def test_wamit_files_end_to_end(two_frames, tmp_path, capsys):
     """A design office's WAMIT run (here: written from the other-frame solve) imported with
     `vtwin import-wamit` and named in the vessel file gives the twin's own RAOs."""
     from vtwin.cli import main
-    from vtwin.response import compute_rao
-    from vtwin.wamit import write_wamit
+    from vtwin.dynamics.response import compute_rao
+    from vtwin.hydro.wamit import write_wamit
 
     model, ds_a, ds_b, s, p, origin_body = two_frames
     write_wamit(ds_b, tmp_path / "office")

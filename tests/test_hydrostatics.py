@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from vtwin.errors import VesselFileError
-from vtwin.hydrostatics import HydrostaticModel, check_displacement, clip_below, hydrostatics, mesh_check
-from vtwin.vessel import load_vessel
+from vtwin.base.errors import VesselFileError
+from vtwin.hydro.hydrostatics import HydrostaticModel, check_displacement, clip_below, hydrostatics, mesh_check
+from vtwin.hydro.vessel import load_vessel
 
 RHO, G = 1025.0, 9.81
 
@@ -117,7 +117,7 @@ def test_mesh_file_hull_matches_box(box_doc, write_vessel, tmp_path):
     """A hull given as an STL mesh file gives the same hydrostatics as the same box built in."""
     import meshio
 
-    from vtwin.hull import hull_mesh
+    from vtwin.hydro.hull import hull_mesh
 
     v_box = load_vessel(write_vessel(box_doc, "box.yaml"))
     tri = hull_mesh(v_box, panel_size=2.0).triangles()

@@ -1,12 +1,12 @@
-"""An IMU's position from the other IMUs' data (vtwin.imu_geometry), on closed-form rigid-body motion."""
+"""An IMU's position from the other IMUs' data (vtwin.signals.imu_geometry), on closed-form rigid-body motion."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from vtwin.imu_geometry import relative_position_rows, skew
-from vtwin.locate import TrialData
+from vtwin.signals.imu_geometry import relative_position_rows, skew
+from vtwin.diagnosis.locate import TrialData
 
 
 def _trial(offset, *, fs=10.0, duration_s=900.0, seed=0, pitch=False):

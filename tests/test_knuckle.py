@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from vtwin.effects import EffectError, apply_effect
-from vtwin.errors import VesselFileError
-from vtwin.vessel import parse_vessel
+from vtwin.diagnosis.effects import EffectError, apply_effect
+from vtwin.base.errors import VesselFileError
+from vtwin.hydro.vessel import parse_vessel
 
 
 def test_restoring_block_is_checked(box_doc):
@@ -40,8 +40,8 @@ def _piecewise_period(w1, g, k, a):
 
 @pytest.mark.slow  # 16 s: time-domain decays at four heels
 def test_knuckle_shortens_the_roll_period_as_a_piecewise_linear_spring(box_doc, write_vessel):
-    from vtwin.model import build_model, load_database
-    from vtwin.timedomain import SimulationOptions, TimeDomainTwin
+    from vtwin.hydro.model import build_model, load_database
+    from vtwin.dynamics.timedomain import SimulationOptions, TimeDomainTwin
 
     box_doc["loading"]["free_dofs"] = ["roll"]
 

@@ -46,19 +46,10 @@ import ast  # noqa: E402
 import re  # noqa: E402
 
 PACKAGES = ("vtwin", "vessel_sim", "motion_monitor", "vtwin_bringup")
-CORE_LAYERS = {
-    "base": ("__init__", "errors", "jsonsafe", "sea_state", "parallel"),
-    "signals": ("spectra", "statistics", "exceedance", "decay", "sysid", "clocks", "release", "scatter",
-                "imu_geometry"),
-    "hydro": ("mesh", "hydrodb", "radiation", "hydrocheck", "bem_settings", "bem", "wamit", "vessel", "hull",
-              "hydrostatics", "model", "nonlinear", "waves", "cylinder_reference"),
-    "dynamics": ("response", "timedomain", "relative_motion", "leg_impact", "seakeeping", "live"),
-    "operations": ("criteria", "operability", "limits", "monitor", "advisor"),
-    "diagnosis": ("effects", "locate", "diagnose", "diagnose_report", "diagnose_plots", "sindy_baseline"),
-    "pages": ("report", "validation", "validation_hulls", "validation_ops", "validation_td",
-              "validation_operations"),
-    "cli": ("cli",),
-}
+# the core's layers are its subpackages, bottom to top; at the top of the package only its __init__ (base)
+# and the command line (above every layer)
+CORE_LAYERS = ("base", "signals", "hydro", "dynamics", "ops", "diagnosis", "pages", "cli")
+TOP_LEVEL = {"vtwin": "base", "vtwin.cli": "cli"}
 
 
 def _modules(pkg: str) -> dict:
@@ -98,28 +89,39 @@ def import_edges() -> dict:
     return edges
 
 
+def core_layer_of(module: str) -> str | None:
+    """The layer of a core module: its subpackage (vtwin.<layer>.<module>), or TOP_LEVEL's entry."""
+    if module in TOP_LEVEL:
+        return TOP_LEVEL[module]
+    parts = module.split(".")
+    return parts[1] if len(parts) >= 2 and parts[0] == "vtwin" and parts[1] in CORE_LAYERS[:-1] else None
+
+
 def _core_layer() -> dict:
-    return {f"vtwin.{m}" if m != "__init__" else "vtwin": i
-            for i, (_, ms) in enumerate(CORE_LAYERS.items()) for m in ms}
+    return {m: CORE_LAYERS.index(core_layer_of(m)) for m in _modules("vtwin") if core_layer_of(m)}
 
 
 def layer_violations(edges: dict) -> list:
-    layer = _core_layer()
     bad = []
     for a, tgts in edges.items():
         for b, line in tgts.items():
             pa, pb = PACKAGES.index(a.split(".")[0]), PACKAGES.index(b.split(".")[0])
             if pb > pa:
                 bad.append(f"{a}:{line} imports {b}: package {PACKAGES[pb]} is above {PACKAGES[pa]}")
-            elif pa == pb == 0 and layer[b] > layer[a]:
-                names = list(CORE_LAYERS)
-                bad.append(f"{a}:{line} imports {b}: layer {names[layer[b]]} is above {names[layer[a]]}")
+            elif pa == pb == 0:
+                la, lb = core_layer_of(a), core_layer_of(b)
+                if la is None or lb is None:
+                    bad.append(f"{a}:{line} imports {b}: {a if la is None else b} is in no layer")
+                elif CORE_LAYERS.index(lb) > CORE_LAYERS.index(la):
+                    bad.append(f"{a}:{line} imports {b}: layer {lb} is above {la}")
     return bad
 
 
 def test_every_core_module_has_a_layer():
+    """Every module of the core sits in a layer subpackage; at the top only __init__ and cli."""
     core = set(_modules("vtwin"))
-    assert core == set(_core_layer()), (sorted(core - set(_core_layer())), sorted(set(_core_layer()) - core))
+    assert core - set(_core_layer()) == set(), sorted(core - set(_core_layer()))
+    assert {m.split(".")[1] for m in core if m.count(".") >= 1} - {"cli"} == set(CORE_LAYERS[:-1])
 
 
 def test_no_module_imports_from_a_layer_above_it():
@@ -149,11 +151,14 @@ def test_the_import_graph_has_no_cycle():
 def test_the_layer_check_sees_function_local_imports():
     # the check must be able to fail: the upward, function-local import this issue found
     # (limits -> validation_ops) and a core module importing an adapter
-    edges = {"vtwin.limits": {"vtwin.validation_ops": 128}, "vtwin.cli": {"vessel_sim.twin_recording": 366}}
+    edges = {"vtwin.ops.limits": {"vtwin.pages.validation_ops": 128},
+             "vtwin.cli": {"vessel_sim.twin_recording": 366},
+             "vtwin.hydro.mesh": {"vtwin.stray": 3}}
     bad = layer_violations(edges)
-    assert len(bad) == 2 and "layer pages is above operations" in bad[0] and "package vessel_sim" in bad[1]
+    assert len(bad) == 3 and "layer pages is above ops" in bad[0] and "package vessel_sim" in bad[1], bad
+    assert "vtwin.stray is in no layer" in bad[2]
     # and import_edges reads the function-local imports of the tree (vtwin.cli's are all inside functions)
-    assert "vtwin.seakeeping" in import_edges()["vtwin.cli"]
+    assert "vtwin.dynamics.seakeeping" in import_edges()["vtwin.cli"]
 
 
 def test_package_xml_dependencies_are_the_imports_and_acyclic():
@@ -170,8 +175,10 @@ def test_package_xml_dependencies_are_the_imports_and_acyclic():
 def test_docs_architecture_lists_every_core_module_in_its_layer():
     text = (ROOT / "docs/architecture.md").read_text()
     sections = text.split("\n### ")[1:]
-    for i, (layer, mods) in enumerate(CORE_LAYERS.items()):
+    mods = _modules("vtwin")
+    for i, layer in enumerate(CORE_LAYERS):
         sec = next((s for s in sections if s.startswith(f"{i}. {layer}:")), None)
         assert sec is not None, f"docs/architecture.md has no section '### {i}. {layer}: ...'"
-        listed = set(re.findall(r"^\| `(\w+)` \|", sec.split("\n## ")[0], flags=re.M))
-        assert listed == set(mods), (layer, sorted(set(mods) - listed), sorted(listed - set(mods)))
+        listed = set(re.findall(r"^\| `([\w.]+)` \|", sec.split("\n## ")[0], flags=re.M))
+        here = {m for m in mods if core_layer_of(m) == layer}
+        assert listed == here, (layer, sorted(here - listed), sorted(listed - here))

@@ -1,4 +1,4 @@
-"""vtwin.locate on quick concealed-effect campaigns (vessel_sim.campaign): control, GM error, time offset."""
+"""vtwin.diagnosis.locate on quick concealed-effect campaigns (vessel_sim.campaign): control, GM error, time offset."""
 
 import json
 import math
@@ -11,8 +11,8 @@ pytest.importorskip("rosbags")
 from vessel_sim.campaign import default_cases, generate_case  # noqa: E402
 from vessel_sim.recording import read_recording  # noqa: E402
 
-from vtwin.locate import locate, trial_from_recording  # noqa: E402
-from vtwin.model import build_model, load_database  # noqa: E402
+from vtwin.diagnosis.locate import locate, trial_from_recording  # noqa: E402
+from vtwin.hydro.model import build_model, load_database  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +81,7 @@ def test_time_offset_shows_as_lag_on_helideck_channels_only(twin, tmp_path_facto
 
 
 def test_probe_positions_come_from_trial_when_the_message_has_none_and_the_upwave_probe_drives():
-    from vtwin.locate import choose_probe, probes_with_positions
+    from vtwin.diagnosis.locate import choose_probe, probes_with_positions
 
     t = np.arange(10.0)
     msg = {"wp_down": (t, (0.0, 0.0), t), "wp_up": (t, (0.0, 0.0), t), "wp_fixed": (t, (5.0, 1.0), t)}

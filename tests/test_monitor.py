@@ -8,10 +8,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from vtwin.criteria import CriteriaSet, Criterion, OperationMode, iso2631_wf, load_criteria
-from vtwin.monitor import (LEVELS, MonitorConfig, MonitorConfigError, MotionMonitor, central_rate,
+from vtwin.ops.criteria import CriteriaSet, Criterion, OperationMode, iso2631_wf, load_criteria
+from vtwin.ops.monitor import (LEVELS, MonitorConfig, MonitorConfigError, MotionMonitor, central_rate,
                            monitor_recording, window_statistics)
-from vtwin.vessel import load_vessel, vessel_from_text
+from vtwin.hydro.vessel import load_vessel, vessel_from_text
 
 G = 9.81  # wtiv.yaml environment.gravity_m_s2
 P1 = "P1_main_crane_rest"
@@ -100,10 +100,10 @@ def test_central_rate_matches_numpy_gradient():
 # ----------------------------------------------------------------------------- kinematics vs the twin
 @pytest.fixture(scope="module")
 def twin_run():
-    from vtwin.model import build_model, load_database
-    from vtwin.spectra import jonswap
-    from vtwin.timedomain import SimulationOptions, TimeDomainTwin
-    from vtwin.waves import WaveField
+    from vtwin.hydro.model import build_model, load_database
+    from vtwin.signals.spectra import jonswap
+    from vtwin.dynamics.timedomain import SimulationOptions, TimeDomainTwin
+    from vtwin.hydro.waves import WaveField
 
     m = build_model("wtiv")
     ds = load_database(m, build=False)
@@ -118,8 +118,8 @@ def twin_run():
 
 
 def _twin_monitor(m, res, *, twist=True, window_s=600.0, criteria=ACCZ):
-    from vtwin.relative_motion import relative_elevation_series
-    from vtwin.timedomain import point_kinematics
+    from vtwin.dynamics.relative_motion import relative_elevation_series
+    from vtwin.dynamics.timedomain import point_kinematics
 
     mon = MotionMonitor(m.vessel, criteria, MonitorConfig(window_s=window_s))
     rates = point_kinematics(m, m.vessel.loading.cog, res.x, res.v, res.a)["body_rates"]
@@ -174,7 +174,7 @@ def test_pose_channels_equal_point_kinematics(twin_run):
 def test_large_angle_kinematics_exact(twin_run):
     """Synthetic 6-DOF motion with 0.3 rad roll, 0.2 rad pitch and 0.5 rad yaw: disp_z and vel_z (twist)
     equal point_kinematics (exact rigid body, not linearised)."""
-    from vtwin.timedomain import point_kinematics
+    from vtwin.dynamics.timedomain import point_kinematics
 
     m, _ = twin_run
     t = np.arange(0.0, 30.0, 0.05)
@@ -198,7 +198,7 @@ def test_large_angle_kinematics_exact(twin_run):
 
 def test_twist_at_other_stamps_is_interpolated(twin_run):
     """A twist stream offset by half a step still gives vel_z (angles interpolated) close to exact."""
-    from vtwin.timedomain import point_kinematics
+    from vtwin.dynamics.timedomain import point_kinematics
 
     m, res = twin_run
     mon = MotionMonitor(m.vessel, ACCZ)
@@ -412,7 +412,7 @@ def test_level_changes_as_the_sea_grows_in_one_run(wtiv_vessel):
 
 # ----------------------------------------------------------------------------- sea state, config, replay
 def test_sea_state_from_longest_probe(wtiv_vessel):
-    pytest.importorskip("vtwin.operability")
+    pytest.importorskip("vtwin.ops.operability")
     cfg = MonitorConfig(window_s=1200.0)
     mon = MotionMonitor(wtiv_vessel, ACCZ, cfg)
     rng = np.random.default_rng(5)
@@ -464,7 +464,7 @@ def _live_reports(mon, rec, times):
 
 def test_monitor_recording_equals_live(twin_run):
     """Offline evaluation along a recording gives the live monitor's reports (equal, not close)."""
-    from vtwin.timedomain import point_kinematics
+    from vtwin.dynamics.timedomain import point_kinematics
 
     m, res = twin_run
     imu = {}
@@ -495,7 +495,7 @@ def test_monitor_recording_reads_a_real_recording(twin_run, tmp_path):
     """recording/1 bag written by the twin adapter, read back, monitored; vessel from /vessel/description."""
     pytest.importorskip("rosbags")
     from vessel_sim.recording import RecordingWriter, read_recording
-    from vtwin.timedomain import point_kinematics
+    from vtwin.dynamics.timedomain import point_kinematics
 
     m, res = twin_run
     names = list(m.vessel.points)

@@ -1,4 +1,4 @@
-"""Nonlinear hydrostatics + Froude-Krylov on the instantaneous wetted hull (vtwin.nonlinear).
+"""Nonlinear hydrostatics + Froude-Krylov on the instantaneous wetted hull (vtwin.hydro.nonlinear).
 
 Checks: calm-water buoyancy and linear stiffness against the hydrostatics, GZ at heel, the
 small-wave limit against the BEM database's Froude-Krylov force, the fast path against the plain
@@ -12,10 +12,10 @@ import time
 import numpy as np
 import pytest
 
-from vtwin.model import build_model, load_database
-from vtwin.nonlinear import NonlinearHydro, nl_force_kernel, rotation_matrix
-from vtwin.spectra import jonswap
-from vtwin.waves import WaveField
+from vtwin.hydro.model import build_model, load_database
+from vtwin.hydro.nonlinear import NonlinearHydro, nl_force_kernel, rotation_matrix
+from vtwin.signals.spectra import jonswap
+from vtwin.hydro.waves import WaveField
 
 
 @pytest.fixture(scope="module")

@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 import yaml
 
-from vtwin.criteria import CriteriaSet, Criterion, OperationMode, load_criteria
-from vtwin.errors import WaveRecordError
-from vtwin.model import build_model, load_database
-from vtwin.operability import estimate_sea_state, polar_plot, predict, time_to_limit
-from vtwin.response import WaveSpectrum, compute_rao
-from vtwin.seakeeping import sea_state_response
-from vtwin.spectra import jonswap
-from vtwin.waves import WaveField
+from vtwin.ops.criteria import CriteriaSet, Criterion, OperationMode, load_criteria
+from vtwin.base.errors import WaveRecordError
+from vtwin.hydro.model import build_model, load_database
+from vtwin.ops.operability import estimate_sea_state, polar_plot, predict, time_to_limit
+from vtwin.dynamics.response import WaveSpectrum, compute_rao
+from vtwin.dynamics.seakeeping import sea_state_response
+from vtwin.signals.spectra import jonswap
+from vtwin.hydro.waves import WaveField
 
 HS, TP, GAMMA = 2.0, 9.0, 3.3
 DEG = math.pi / 180
@@ -127,7 +127,7 @@ def test_best_heading_is_the_minimum(pred):
 def test_best_heading_ties_go_to_the_current_heading():
     """Equal utilisations (a perfectly symmetric hull at 90 / 270 deg): the one closest to the current
     heading, measured round the circle, else the first."""
-    from vtwin.operability import _best_index
+    from vtwin.ops.operability import _best_index
 
     h = np.arange(0.0, 360.0, 15.0)
     u = 1.0 + 0.5 * np.cos(np.radians(h)) ** 2  # minima 1.0 at 90 and 270 deg

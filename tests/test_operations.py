@@ -5,24 +5,24 @@ import math
 import numpy as np
 import pytest
 
-from vtwin.criteria import CriteriaSet, Criterion, OperationMode, load_criteria
-from vtwin.leg_impact import (LegImpactError, design_theta_over_t, impact_coefficients, impact_forces, record_impact,
+from vtwin.ops.criteria import CriteriaSet, Criterion, OperationMode, load_criteria
+from vtwin.dynamics.leg_impact import (LegImpactError, design_theta_over_t, impact_coefficients, impact_forces, record_impact,
                               theta_over_t_cycles)
-from vtwin.limits import limiting_hs_table, scatter_operability
-from vtwin.monitor import MonitorConfig, MotionMonitor
-from vtwin.relative_motion import (immersion_probability, immersion_probability_per_cycle, immersion_rate,
+from vtwin.ops.limits import limiting_hs_table, scatter_operability
+from vtwin.ops.monitor import MonitorConfig, MotionMonitor
+from vtwin.dynamics.relative_motion import (immersion_probability, immersion_probability_per_cycle, immersion_rate,
                                    relative_elevation_rao, relative_elevation_series, static_clearance)
-from vtwin.response import RAO, compute_rao
-from vtwin.scatter import make_scatter
-from vtwin.vessel import load_vessel
-from vtwin.waves import WaveField
+from vtwin.dynamics.response import RAO, compute_rao
+from vtwin.signals.scatter import make_scatter
+from vtwin.hydro.vessel import load_vessel
+from vtwin.hydro.waves import WaveField
 
 DEG = math.pi / 180.0
 
 
 @pytest.fixture(scope="module")
 def wtiv():
-    from vtwin.model import build_model, load_database
+    from vtwin.hydro.model import build_model, load_database
 
     m = build_model("wtiv")
     return m, load_database(m, build=False)
@@ -72,7 +72,7 @@ def test_impact_coefficients_of_the_wtiv(wtiv):
     ratio = math.sqrt(c.inertia_kg_m2["roll"] / dry.inertia_kg_m2["roll"])
     assert c.lateral_roll / dry.lateral_roll == pytest.approx(ratio, rel=1e-12)  # P ~ sqrt(I)
     with pytest.raises(LegImpactError, match="legs"):
-        from vtwin.model import build_model
+        from vtwin.hydro.model import build_model
 
         impact_coefficients(build_model("dual_draft"), None)
 
@@ -190,7 +190,7 @@ def test_watch_points_and_clearance(wtiv):
 
 
 def test_deck_wetness_probability_grows_with_hs(wtiv):
-    from vtwin.operability import predict
+    from vtwin.ops.operability import predict
 
     m, ds = wtiv
     crit = load_criteria()
@@ -245,10 +245,10 @@ def test_limiting_table_governing_criterion_and_scatter(wtiv):
 def test_sea_state_response_carries_watch_points_and_leg_impact(wtiv):
     """Three routes to the same spectral numbers: sea_state_response (vtwin response), spectral_impact and
     the operability prediction's channels (linear damping: the same RAOs)."""
-    from vtwin.leg_impact import spectral_impact
-    from vtwin.operability import predict
-    from vtwin.response import WaveSpectrum
-    from vtwin.seakeeping import sea_state_response
+    from vtwin.dynamics.leg_impact import spectral_impact
+    from vtwin.ops.operability import predict
+    from vtwin.dynamics.response import WaveSpectrum
+    from vtwin.dynamics.seakeeping import sea_state_response
 
     m, ds = wtiv
     r = sea_state_response(m, ds, WaveSpectrum.jonswap(2.5, 8.2, 1.0, 135.0))
@@ -306,8 +306,8 @@ def test_cli_operability_mode_json(wtiv, capsys, tmp_path):
 def test_vessel_file_legs_and_clearance_points_errors():
     import yaml
 
-    from vtwin.errors import VesselFileError
-    from vtwin.vessel import parse_vessel, vessel_path
+    from vtwin.base.errors import VesselFileError
+    from vtwin.hydro.vessel import parse_vessel, vessel_path
 
     base = yaml.safe_load(vessel_path("wtiv").read_text())
 

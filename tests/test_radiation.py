@@ -1,4 +1,4 @@
-"""Radiation memory: retardation kernel, state-space fit (vtwin.radiation) and the convolution reference."""
+"""Radiation memory: retardation kernel, state-space fit (vtwin.hydro.radiation) and the convolution reference."""
 
 import dataclasses
 import json
@@ -9,9 +9,9 @@ import xarray as xr
 from scipy.linalg import expm
 
 from vtwin import DOF_NAMES
-from vtwin.errors import RadiationFitError
-from vtwin.model import build_model, load_database
-from vtwin.radiation import (ConvolutionRadiation, fit_radiation, radiation_data,
+from vtwin.base.errors import RadiationFitError
+from vtwin.hydro.model import build_model, load_database
+from vtwin.hydro.radiation import (ConvolutionRadiation, fit_radiation, radiation_data,
                              retardation_kernel)
 
 DB_DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
@@ -302,11 +302,11 @@ def test_free_mask_and_pair_selection():
 
 # ----------------------------------------------------------------------------- a database moved to a new CoG
 def test_moved_fit_is_the_parent_fit_transformed(shipped):
-    # a KG change moves the database (vtwin.hydrodb.transformed); its memory is T^T K T exactly, so the
+    # a KG change moves the database (vtwin.hydro.hydrodb.transformed); its memory is T^T K T exactly, so the
     # parent's realisation moved by T must reproduce the moved database as well as the parent's fit does
     # the parent (both within the fit's tolerance of the moved coefficients)
-    from vtwin.hydrodb import derivation, transformed
-    from vtwin.radiation import moved
+    from vtwin.hydro.hydrodb import derivation, transformed
+    from vtwin.hydro.radiation import moved
 
     name, model, ds, m = shipped
     new_rc = np.asarray(ds.attrs["rotation_center"], float) + np.array([1.5, 0.0, 0.8])
@@ -332,8 +332,8 @@ def test_moved_fit_is_the_parent_fit_transformed(shipped):
 def test_moved_fit_refuses_a_held_dof_it_would_need():
     # roll free about a new centre 1 m lower moves sway about the old one: a fit without sway lacks
     # that memory, so it is not moved (the twin fits the moved database itself)
-    from vtwin.hydrodb import _shift_matrix
-    from vtwin.radiation import moved
+    from vtwin.hydro.hydrodb import _shift_matrix
+    from vtwin.hydro.radiation import moved
 
     omega = GRID
     ds = _analytic_db(omega)
@@ -350,10 +350,10 @@ def test_twin_on_a_moved_database_reuses_the_parent_fit(monkeypatch):
     # measured on wtiv with KG + 0.5 m: roll period 14.51975 s vs 14.51989 s (1e-5), damping ratio 0.04860
     # vs 0.04863 (6e-4); tolerances 0.1 % and 1 %, well above that and well below a KG effect (0.5 m
     # moves the period by several per cent)
-    from vtwin import radiation as rad
-    from vtwin.model import derived_database
-    from vtwin.timedomain import _FIT_CACHE, TimeDomainTwin, decay_test
-    from vtwin.vessel import load_vessel
+    from vtwin.hydro import radiation as rad
+    from vtwin.hydro.model import derived_database
+    from vtwin.dynamics.timedomain import _FIT_CACHE, TimeDomainTwin, decay_test
+    from vtwin.hydro.vessel import load_vessel
 
     # a fit of this very variant left in the process cache by an earlier test (a wtiv KG + 0.5 m diagnosis)
     # would be taken instead of the moved one: start from an empty cache
@@ -365,7 +365,7 @@ def test_twin_on_a_moved_database_reuses_the_parent_fit(monkeypatch):
     import yaml
     d = yaml.safe_load(doc.text)
     d["loading"]["cog_m"][2] += 0.5
-    from vtwin.vessel import parse_vessel
+    from vtwin.hydro.vessel import parse_vessel
     m2 = build_model(parse_vessel(d, source="kg variant", base=doc.path.parent))
     ds2 = derived_database(m2, base, ds)
     calls = []

@@ -13,7 +13,7 @@ from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import StoragePlugin
 from vessel_sim import recording as R
 from vessel_sim import topics as T
-from vtwin.errors import RecordingError
+from vtwin.base.errors import RecordingError
 
 with warnings.catch_warnings():  # mcap_ros2 0.6 warns about its own deprecated ROS 1 import
     warnings.simplefilter("ignore", DeprecationWarning)
@@ -472,7 +472,7 @@ def test_write_speed_floor(tmp_path):
 def test_trial_heading_conventions():
     """/trial headings to the project convention: coming_from + 180 deg = going_towards (docs/conventions.md)."""
     import pytest as _pytest
-    from vtwin.waves import trial_heading_deg
+    from vtwin.hydro.waves import trial_heading_deg
 
     assert trial_heading_deg({"heading_deg": 135.0}) == 135.0  # default going_towards
     assert trial_heading_deg({"heading_deg": 315.0, "heading_convention": "coming_from"}) == 135.0

@@ -1,4 +1,4 @@
-"""Relative wave elevation at watch points through the ROS adapters (issue 6): vtwin.live samples,
+"""Relative wave elevation at watch points through the ROS adapters (issue 6): vtwin.dynamics.live samples,
 the recording/1 topics /vessel/watch/<name>/relative_elevation, and the monitor fed from a recording."""
 
 from __future__ import annotations
@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 import pytest
-from vtwin.live import LiveTwin, Samples, schema_samples, watch_point_xy
-from vtwin.sea_state import SeaStateSetting
-from vtwin.model import build_model, load_database
-from vtwin.waves import WaveField
+from vtwin.dynamics.live import LiveTwin, Samples, schema_samples, watch_point_xy
+from vtwin.base.sea_state import SeaStateSetting
+from vtwin.hydro.model import build_model, load_database
+from vtwin.hydro.waves import WaveField
 
 WTIV_WATCH = {"deck_edge_port_mid", "deck_edge_stbd_mid", "deck_edge_bow", "deck_edge_stern",
               "leg_fwd_port", "leg_fwd_stbd", "leg_aft_port", "leg_aft_stbd"}
@@ -98,8 +98,8 @@ def test_live_twin_to_recording_and_monitor(wtiv, tmp_path):
     """LiveTwin samples -> RecordingWriter (as the simulator node and the recorder write them) ->
     read_recording -> monitor_recording: the deck_wetness criteria get air_gap data."""
     from vessel_sim.recording import RecordingWriter, read_recording
-    from vtwin.criteria import load_criteria
-    from vtwin.monitor import MonitorConfig, monitor_recording
+    from vtwin.ops.criteria import load_criteria
+    from vtwin.ops.monitor import MonitorConfig, monitor_recording
 
     ds = load_database(wtiv, build=False)
     sea = SeaStateSetting(kind="regular", amplitude_m=1.5, period_s=8.0, heading_deg=90.0)

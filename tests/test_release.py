@@ -1,4 +1,4 @@
-"""Release detection in decay records (vtwin.release) on records the code is not told the hold of.
+"""Release detection in decay records (vtwin.signals.release) on records the code is not told the hold of.
 
 The records are closed-form damped oscillations (not the twin), with a hold before the release, a
 drift during it, a push at release, noise and quantisation, at full and model scale."""
@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from vtwin.diagnose_report import prepare_trials
-from vtwin.locate import TrialData
-from vtwin.release import ReleaseError, find_release
+from vtwin.diagnosis.diagnose_report import prepare_trials
+from vtwin.diagnosis.locate import TrialData
+from vtwin.signals.release import ReleaseError, find_release
 
 
 def _decay(t, t_rel, x0, period_s, zeta, v0=0.0):

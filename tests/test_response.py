@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import yaml
 
-from vtwin import bem
-from vtwin.model import bem_arguments, build_model
-from vtwin.response import RAO, WaveSpectrum, compute_rao, critical_damping, excitation_at, natural_frequency
-from vtwin.seakeeping import sea_state_response
-from vtwin.spectra import jonswap
+from vtwin.hydro import bem
+from vtwin.hydro.model import bem_arguments, build_model
+from vtwin.dynamics.response import RAO, WaveSpectrum, compute_rao, critical_damping, excitation_at, natural_frequency
+from vtwin.dynamics.seakeeping import sea_state_response
+from vtwin.signals.spectra import jonswap
 
 from conftest import BOX
 

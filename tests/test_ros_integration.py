@@ -145,7 +145,7 @@ def _run_recorded(env, tmp_path, bag, *, duration_s=20.0, rtf=10.0, monitor=Fals
 
 
 def test_recorder_bag_read_back_with_rosbags(env, tmp_path):
-    from vtwin.vessel import load_vessel
+    from vtwin.hydro.vessel import load_vessel
 
     bag = tmp_path / "run"
     _run_recorded(env, tmp_path, bag, duration_s=15.0, rtf=10.0)
@@ -216,7 +216,7 @@ def test_monitor_holds_samples_that_arrive_before_the_description(env):
     from motion_monitor.monitor_node import MotionMonitorNode
     from std_msgs.msg import String
     from vessel_sim.recording import encode_samples
-    from vtwin.vessel import load_vessel
+    from vtwin.hydro.vessel import load_vessel
 
     v = load_vessel("wtiv")
     point = next(iter(v.points))
@@ -243,7 +243,7 @@ def test_monitor_holds_samples_that_arrive_before_the_description(env):
 
 
 def rec_live_name(rec) -> str:
-    from vtwin.vessel import vessel_from_text
+    from vtwin.hydro.vessel import vessel_from_text
 
     return vessel_from_text(rec.vessel_yaml).name
 
@@ -319,12 +319,12 @@ def test_replay_equals_live(env, tmp_path):
                 assert lvl2 == lvl, (t, name)
             compared += 1
     assert compared >= 20 * len(common[1:-2])
-    # /operability: the replayed node's documents are the core's (vtwin.advisor.replay_documents, as
+    # /operability: the replayed node's documents are the core's (vtwin.ops.advisor.replay_documents, as
     # `vtwin monitor-offline --json` prints them) over the same recording on the node's 1 s grid
-    from vtwin.advisor import replay_documents
-    from vtwin.criteria import load_criteria
-    from vtwin.monitor import MonitorConfig, monitor_recording
-    from vtwin.sea_state import DEFAULT as DEFAULT_SEA
+    from vtwin.ops.advisor import replay_documents
+    from vtwin.ops.criteria import load_criteria
+    from vtwin.ops.monitor import MonitorConfig, monitor_recording
+    from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
     from vessel_sim.recording import read_recording
 
     node_docs = {}
@@ -360,7 +360,7 @@ def test_monitor_survives_malformed_messages(env, probe, tmp_path):
     from sensor_msgs.msg import Imu
     from std_msgs.msg import String
     from vessel_sim.ros_common import DATA, LATCHED
-    from vtwin.vessel import load_vessel
+    from vtwin.hydro.vessel import load_vessel
 
     mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 30.0}, env, tmp_path / "monitor.log")
     try:
@@ -457,7 +457,7 @@ def test_vtwin_up_end_to_end_on_loopback(env, tmp_path):
     assert op["schema"] == "operability/1" and op["sea_state"]["source"] == "trial"
     assert op["sea_state"]["hs_m"] == 1.8 and op["sea_state"]["heading_deg"] == 135.0  # the launcher's defaults
     assert not op["warming_up"]  # 60 s of data in a 30 s window
-    from vtwin.criteria import load_criteria
+    from vtwin.ops.criteria import load_criteria
 
     assert set(op["modes"]) == set(load_criteria().modes)
     for mode, m in op["modes"].items():
@@ -465,7 +465,7 @@ def test_vtwin_up_end_to_end_on_loopback(env, tmp_path):
         pr = m["predicted"]
         assert pr["polar"]["headings_deg"] == [15.0 * k for k in range(24)]
         us = [u for u in pr["polar"]["utilisation"] if u is not None]
-        # ties (within 1e-6 relative + 1e-12) go to the heading closest to the current one (vtwin.operability)
+        # ties (within 1e-6 relative + 1e-12) go to the heading closest to the current one (vtwin.ops.operability)
         assert pr["utilisation_at_best"] <= min(us) * (1 + 1e-6) + 1e-12 and pr["current_heading_deg"] == 135.0
     assert summ["message_counts"]["/vessel/pose"] == 60 * 20 + 1
     assert summ["message_counts"].get("/diagnostics", 0) >= 20

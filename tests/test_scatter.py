@@ -1,4 +1,4 @@
-"""Scatter diagrams (scatter/1), Tz -> Tp conversion and long-term operability (vtwin.scatter)."""
+"""Scatter diagrams (scatter/1), Tz -> Tp conversion and long-term operability (vtwin.signals.scatter)."""
 
 import math
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import yaml
 
-from vtwin.errors import VtwinError
-from vtwin.scatter import (PM_TP_OVER_TZ, ScatterError, builtin_scatters, load_scatter, make_scatter,
+from vtwin.base.errors import VtwinError
+from vtwin.signals.scatter import (PM_TP_OVER_TZ, ScatterError, builtin_scatters, load_scatter, make_scatter,
                            operability_pct, per_heading_operability, plot_operability, tp_over_tz)
-from vtwin.spectra import jonswap, spectral_moment
+from vtwin.signals.spectra import jonswap, spectral_moment
 
 SHIPPED = "north_atlantic_iacs34"
 
@@ -37,7 +37,7 @@ def test_shipped_table_loads_and_matches_source_totals():
 
 
 def test_shipped_stated_sums_catch_a_mistyped_cell(tmp_path):
-    from vtwin.scatter import _scatter_root
+    from vtwin.signals.scatter import _scatter_root
 
     data = yaml.safe_load((_scatter_root() / f"{SHIPPED}.yaml").read_text())
     data["occurrences"][3][7] += 10.0  # one transcription error of 10 occurrences

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from vtwin.sea_state import DEFAULT, RANGES, SeaStateSetting
+from vtwin.base.sea_state import DEFAULT, RANGES, SeaStateSetting
 
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "ros_ws" / "src" / "vessel_sim"
@@ -47,13 +47,13 @@ def test_the_cli_defaults_are_the_same():
 
 
 def test_the_node_declares_every_ranged_value_from_the_one_table():
-    # read, not run (rclpy-free): the node's declarations loop over vtwin.sea_state.RANGES
+    # read, not run (rclpy-free): the node's declarations loop over vtwin.base.sea_state.RANGES
     src = (PKG / "vessel_sim" / "sim_node.py").read_text()
     tree = ast.parse(src)
     literal_ranges = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") in
                       ("float_param", "int_param") and n.args and isinstance(n.args[0], ast.Constant)
                       and any(k in n.args[0].value for k in ("wave", "peak", "JONSWAP"))]
-    assert not literal_ranges, "a sea-state range typed in sim_node.py instead of vtwin.sea_state.RANGES"
+    assert not literal_ranges, "a sea-state range typed in sim_node.py instead of vtwin.base.sea_state.RANGES"
     assert "RANGES[name]" in src
 
 

@@ -1,4 +1,4 @@
-"""SINDy baseline of ``vtwin diagnose`` (vtwin.sindy_baseline) on synthetic roll from known ODEs.
+"""SINDy baseline of ``vtwin diagnose`` (vtwin.diagnosis.sindy_baseline) on synthetic roll from known ODEs.
 
 Truth: ``phiddot = -w^2 phi - 2 zeta w phidot - c3 phi^3 - b2 |phidot| phidot + k u`` with
 T = 14.3 s, zeta = 5 %, sampled at 20 Hz with white noise of 1.7e-4 rad (the recorded roll's noise).
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from vtwin.errors import VtwinError
-from vtwin.sindy_baseline import RollSeries, SindyBaselineError, sindy_roll_baseline
+from vtwin.base.errors import VtwinError
+from vtwin.diagnosis.sindy_baseline import RollSeries, SindyBaselineError, sindy_roll_baseline
 
 T = 14.3
 W = 2 * math.pi / T

@@ -1,10 +1,10 @@
-"""Analytical tests of vtwin.spectra (wave spectra, spreading, random-phase components)."""
+"""Analytical tests of vtwin.signals.spectra (wave spectra, spreading, random-phase components)."""
 
 import numpy as np
 import pytest
 from scipy import integrate, optimize
 
-from vtwin import spectra as sp
+from vtwin.signals import spectra as sp
 
 HS, TP = 2.5, 9.0
 WP = 2 * np.pi / TP

@@ -1,11 +1,11 @@
-"""Tests of vtwin.statistics: Rayleigh law, spectral statistics, amplitude counting."""
+"""Tests of vtwin.signals.statistics: Rayleigh law, spectral statistics, amplitude counting."""
 
 import numpy as np
 import pytest
 from scipy import integrate
 
-from vtwin import spectra as sp
-from vtwin import statistics as st
+from vtwin.signals import spectra as sp
+from vtwin.signals import statistics as st
 
 
 def test_rayleigh_mean_highest_exact_values():

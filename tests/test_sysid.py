@@ -1,4 +1,4 @@
-"""Locate metrics of vtwin.sysid against synthetic records with known answers.
+"""Locate metrics of vtwin.signals.sysid against synthetic records with known answers.
 
 Conventions checked: Re(X e^{-i w t}) time dependence, positive transfer phase = response lags
 (docs/conventions.md); lag of b behind a positive when b(t) = a(t - lag).
@@ -13,9 +13,9 @@ import pytest
 from scipy import signal
 from scipy.integrate import solve_ivp
 
-from vtwin import sysid as si
-from vtwin.errors import VtwinError
-from vtwin.sysid import SysIdError
+from vtwin.signals import sysid as si
+from vtwin.base.errors import VtwinError
+from vtwin.signals.sysid import SysIdError
 
 WN = 0.6  # roll-like natural frequency, rad/s (T_n = 10.5 s)
 
@@ -432,7 +432,7 @@ def test_nrmse_and_band_nrmse():
 def test_transfer_functions_are_scipys_welch_estimates_with_the_input_transformed_once():
     # the Welch estimate of sysid (segments transformed once per record) against scipy.signal.csd / welch,
     # on an awkward record length (216,001 samples: a 3-h trial at 20 Hz): equal to rounding
-    from vtwin.sysid import default_nperseg, transfer_functions
+    from vtwin.signals.sysid import default_nperseg, transfer_functions
 
     rng = np.random.default_rng(3)
     n = 216001

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from vtwin.errors import TimeDomainError, WaveRecordError
-from vtwin.model import build_model, load_database
-from vtwin.response import compute_rao, natural_frequency, roll_damping_fractions
-from vtwin.spectra import jonswap
-from vtwin.timedomain import SimulationOptions, TimeDomainTwin, decay_test, point_kinematics
-from vtwin.waves import WaveField
+from vtwin.base.errors import TimeDomainError, WaveRecordError
+from vtwin.hydro.model import build_model, load_database
+from vtwin.dynamics.response import compute_rao, natural_frequency, roll_damping_fractions
+from vtwin.signals.spectra import jonswap
+from vtwin.dynamics.timedomain import SimulationOptions, TimeDomainTwin, decay_test, point_kinematics
+from vtwin.hydro.waves import WaveField
 
 
 @pytest.fixture(scope="module")
@@ -144,8 +144,8 @@ def test_linear_irregular_statistics_match_spectral(wtiv):
     """Deterministic amplitudes on the FFT grid of the run: the realised variance of the response
     is the sum over components, so sigma from a 3 h run matches the frequency-domain sigma within
     3 % (start-up transient, RAO and forcing interpolation on different grids)."""
-    from vtwin.response import WaveSpectrum
-    from vtwin.seakeeping import sea_state_response
+    from vtwin.dynamics.response import WaveSpectrum
+    from vtwin.dynamics.seakeeping import sea_state_response
 
     hs, tp, beta_deg = 3.0, 10.0, 120.0
     dur = 3 * 3600.0
@@ -347,7 +347,7 @@ def test_nonlinear_static_heel_follows_gz(dual):
 
 
 def test_mismatched_inputs_are_refused(dual):
-    from vtwin.nonlinear import NonlinearHydro
+    from vtwin.hydro.nonlinear import NonlinearHydro
 
     wf = _sea(2.0)
     other = WaveField.from_spectrum(lambda w: jonswap(w, 2.0, 8.5, 3.3), math.radians(90), seed=3,

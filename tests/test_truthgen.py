@@ -101,11 +101,11 @@ def test_a_truthgen_recording_reads_back_with_the_stated_conventions(tmp_path):
 
 def test_basin_records_at_model_scale_come_back_to_full_scale():
     # truthgen's model-scale records (its own Froude conversion) read by the twin's conversion
-    # (vtwin.diagnose_report.froude_to_full_scale) give the full-scale values back: two independent
+    # (vtwin.diagnosis.diagnose_report.froude_to_full_scale) give the full-scale values back: two independent
     # implementations of the same similarity, so a wrong exponent in either fails here
     from truthgen.campaign import _to_model_scale
-    from vtwin.diagnose_report import froude_to_full_scale
-    from vtwin.locate import TrialData
+    from vtwin.diagnosis.diagnose_report import froude_to_full_scale
+    from vtwin.diagnosis.locate import TrialData
 
     rng = np.random.default_rng(0)
     t = np.arange(0.0, 60.0, 0.1)

@@ -1,4 +1,4 @@
-"""Limiting significant wave heights (vtwin.validation_ops) and the operability validation page."""
+"""Limiting significant wave heights (vtwin.pages.validation_ops) and the operability validation page."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import math
 import pytest
 
 from vtwin.cli import main
-from vtwin.criteria import CriteriaSet, Criterion, OperationMode, load_criteria
-from vtwin.model import build_model, load_database
-from vtwin.operability import predict
-from vtwin.limits import limiting_hs, limiting_sea_state
+from vtwin.ops.criteria import CriteriaSet, Criterion, OperationMode, load_criteria
+from vtwin.hydro.model import build_model, load_database
+from vtwin.ops.operability import predict
+from vtwin.ops.limits import limiting_hs, limiting_sea_state
 
 TP, GAMMA = 8.2, 1.0  # the paper's Table 3 sea state
 HEADINGS = tuple(range(0, 360, 30))  # a coarser grid than the page's: these tests are about the solver

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from vtwin.errors import VesselFileError
-from vtwin.vessel import builtin_vessels, load_vessel
+from vtwin.base.errors import VesselFileError
+from vtwin.hydro.vessel import builtin_vessels, load_vessel
 
 
 def test_reference_vessels_load():

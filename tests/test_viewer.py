@@ -26,8 +26,8 @@ from scipy.spatial.transform import Rotation
 from vessel_sim import recording as R
 from vessel_sim import topics as T
 from vessel_sim import viewer as V
-from vtwin.hull import hull_mesh
-from vtwin.vessel import load_vessel
+from vtwin.hydro.hull import hull_mesh
+from vtwin.hydro.vessel import load_vessel
 
 ROOT = Path(__file__).resolve().parents[1]
 WTIV = load_vessel("wtiv")
@@ -297,15 +297,15 @@ def test_to_rerun_diagnostics_and_operability(monitored, tmp_path):
 
 
 def test_to_rerun_offline_monitor(dense, tmp_path):
-    """No /diagnostics in the recording: computed with vtwin.monitor when it is there, else a note."""
+    """No /diagnostics in the recording: computed with vtwin.ops.monitor when it is there, else a note."""
     path, t, pts = dense
     res = V.to_rerun(path, tmp_path / "offline.rrd", max_rate_hz=5.0)
     try:
-        import vtwin.criteria  # noqa: F401
-        import vtwin.monitor  # noqa: F401
+        import vtwin.ops.criteria  # noqa: F401
+        import vtwin.ops.monitor  # noqa: F401
     except ImportError:
         assert res.diagnostics_source == "none" and any("offline monitor" in n for n in res.notes)
-        pytest.skip("vtwin.monitor / vtwin.criteria not importable: the note path was checked")
+        pytest.skip("vtwin.ops.monitor / vtwin.ops.criteria not importable: the note path was checked")
     assert res.diagnostics_source == "computed", res.notes
     assert res.diagnostics_messages == 20  # every 1 s from t0 + 1 s to 20 s
     ch = rrd_chunks(tmp_path / "offline.rrd")
@@ -350,7 +350,7 @@ NODE_SCRIPT = textwrap.dedent("""
     from vessel_sim.ros_common import DATA, LATCHED
     from vessel_sim.viewer_node import ViewerNode
     from rclpy.parameter import Parameter
-    from vtwin.vessel import load_vessel
+    from vtwin.hydro.vessel import load_vessel
 
     rclpy.init()
     text = load_vessel("wtiv").text

@@ -1,13 +1,13 @@
-"""Tests of vtwin.wamit: WAMIT numeric output import / export."""
+"""Tests of vtwin.hydro.wamit: WAMIT numeric output import / export."""
 
 import numpy as np
 import pytest
 import xarray as xr
 from scipy import optimize
 
-from vtwin import hydrodb
-from vtwin.errors import HydroDatabaseError
-from vtwin.wamit import read_wamit, write_wamit
+from vtwin.hydro import hydrodb
+from vtwin.base.errors import HydroDatabaseError
+from vtwin.hydro.wamit import read_wamit, write_wamit
 
 RHO, G = 1025.0, 9.81
 

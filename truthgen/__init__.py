@@ -5,7 +5,7 @@ This package makes such recordings, and imports nothing from ``vtwin`` or ``vess
 ``tests/test_truthgen.py``).  Every step is its own:
 
 * hull and hydrostatics: prismatic hulls (box, box with bilge radius) from their section, panelled by
-  :mod:`truthgen.hull` (not ``vtwin.mesh``); closed-form hydrostatics;
+  :mod:`truthgen.hull` (not ``vtwin.hydro.mesh``); closed-form hydrostatics;
 * coefficients: capytaine on that mesh with the *direct* (potential) boundary integral equation and
   capytaine's own lid, on a frequency grid of its own (the twin: its own mesh, the indirect equation, its
   lid placement and grid);

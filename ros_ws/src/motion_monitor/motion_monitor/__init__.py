@@ -1,5 +1,5 @@
 """ROS 2 adapter of the motion monitor (rclpy lives here, never in ``vtwin``).
 
-``monitor_node``: rolling-window seakeeping criteria (``vtwin.criteria``, ``vtwin.monitor``) and
-operability advice (``vtwin.operability``) published on /diagnostics and /operability.
+``monitor_node``: rolling-window seakeeping criteria (``vtwin.ops.criteria``, ``vtwin.ops.monitor``) and
+operability advice (``vtwin.ops.operability``) published on /diagnostics and /operability.
 """

@@ -2,7 +2,7 @@
 
 Subscribes to the ``recording/1`` schema (/vessel/description, /trial, /vessel/pose, /vessel/twist,
 /vessel/points/<name>/imu, /waves/<probe>/elevation, /vessel/watch/<name>/relative_elevation: those
-of the vessel described and any found in the graph), feeds :class:`vtwin.monitor.MotionMonitor` and
+of the vessel described and any found in the graph), feeds :class:`vtwin.ops.monitor.MotionMonitor` and
 publishes every ``publish_period_s``:
 
 - /diagnostics: one DiagnosticStatus per (mode, criterion, location), name
@@ -34,11 +34,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from vessel_sim import topics as T
-from vtwin.advisor import OperabilityAdvisor, sea_state_source
-from vtwin.jsonsafe import json_safe
-from vtwin.sea_state import DEFAULT as DEFAULT_SEA
-from vtwin.sea_state import RANGES
-from vtwin.waves import trial_heading_deg
+from vtwin.ops.advisor import OperabilityAdvisor, sea_state_source
+from vtwin.base.jsonsafe import json_safe
+from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
+from vtwin.base.sea_state import RANGES
+from vtwin.hydro.waves import trial_heading_deg
 from vessel_sim.recording import decode_stamped, rpy_from_quaternion
 from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, run, steady_clock, text_param
 
@@ -79,9 +79,9 @@ class MotionMonitorNode(Node):
         p("default_gamma", DEFAULT_SEA.gamma, float_param("JONSWAP gamma where the trial states none or the sea state "
                                                           "is estimated from the probes", *RANGES["gamma"][:2]))
         gp = self.get_parameter
-        import vtwin.operability  # noqa: F401 -- imported now, not during the first evaluation (seconds of imports)
-        from vtwin.criteria import load_criteria
-        from vtwin.monitor import MonitorConfig
+        import vtwin.ops.operability  # noqa: F401 -- imported now, not during the first evaluation (seconds of imports)
+        from vtwin.ops.criteria import load_criteria
+        from vtwin.ops.monitor import MonitorConfig
 
         path = gp("criteria_file").value or None
         self.criteria_all = load_criteria(path)
@@ -101,7 +101,7 @@ class MotionMonitorNode(Node):
         self.last_rx = None  # steady time of the last data message
         self.last_eval_t = -math.inf
         self.last_eval_wall = time.monotonic()
-        self.advisor = None  # vtwin.advisor.OperabilityAdvisor of the current vessel
+        self.advisor = None  # vtwin.ops.advisor.OperabilityAdvisor of the current vessel
         self.prediction = None
         self.prediction_key = None
         self.prediction_note = ""
@@ -118,7 +118,7 @@ class MotionMonitorNode(Node):
         self.subs[T.POSE] = self.create_subscription(PoseStamped, T.POSE, self._on_pose, DATA, raw=True)
         self.subs[T.TWIST] = self.create_subscription(TwistStamped, T.TWIST, self._on_twist, DATA, raw=True)
         if gp("vessel").value:
-            from vtwin.vessel import load_vessel
+            from vtwin.hydro.vessel import load_vessel
 
             v = load_vessel(gp("vessel").value)
             self._set_vessel(v.text or "", vessel=v)
@@ -132,8 +132,8 @@ class MotionMonitorNode(Node):
         d[reason] = d.get(reason, 0) + 1
 
     def _set_vessel(self, text: str, *, vessel=None):
-        from vtwin.monitor import MotionMonitor
-        from vtwin.vessel import vessel_from_text
+        from vtwin.ops.monitor import MotionMonitor
+        from vtwin.hydro.vessel import vessel_from_text
 
         v = vessel if vessel is not None else vessel_from_text(text)
         self.vessel, self.vessel_text = v, text
@@ -405,8 +405,8 @@ class MotionMonitorNode(Node):
 
         def work():
             try:
-                from vtwin.model import build_model, load_database
-                from vtwin.operability import predict
+                from vtwin.hydro.model import build_model, load_database
+                from vtwin.ops.operability import predict
 
                 if self.model is None:
                     self.model = build_model(self.vessel)

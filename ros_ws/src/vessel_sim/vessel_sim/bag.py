@@ -67,7 +67,7 @@ import yaml
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
-from vtwin.errors import RecordingError
+from vtwin.base.errors import RecordingError
 
 from vessel_sim.recording import RecordingWarning, qos_latched, typestore
 
@@ -156,7 +156,7 @@ def message_definition(msgtype: str) -> tuple[str, str]:
 
     Raises
     ------
-    vtwin.errors.RecordingError
+    vtwin.base.errors.RecordingError
         The type is found neither in a share directory nor in the typestore.
     """
     hit = _DEFS.get(msgtype)
@@ -695,7 +695,7 @@ class BagWriter:
 
     Raises
     ------
-    vtwin.errors.RecordingError
+    vtwin.base.errors.RecordingError
         Bad arguments, the directory exists (and ``overwrite`` is False) or holds other files, or another
         writer is recording into it.
     """
@@ -820,7 +820,7 @@ class BagWriter:
 
         Raises
         ------
-        vtwin.errors.RecordingError
+        vtwin.base.errors.RecordingError
             Bad name or type, topic already declared, no definition found, writer closed.
         """
         self._check_open()
@@ -872,7 +872,7 @@ class BagWriter:
 
         Raises
         ------
-        vtwin.errors.RecordingError
+        vtwin.base.errors.RecordingError
             Unknown topic, data not bytes or not CDR, times not integers in 0 .. 2**63-1, writer closed or
             failed.
         """
@@ -1269,7 +1269,7 @@ def check_bag(directory) -> BagCheck:
 
     Raises
     ------
-    vtwin.errors.RecordingError
+    vtwin.base.errors.RecordingError
         ``directory`` is not a directory.
     """
     d = Path(directory)
@@ -1633,7 +1633,7 @@ def repair(directory) -> RepairReport:
 
     Raises
     ------
-    vtwin.errors.RecordingError
+    vtwin.base.errors.RecordingError
         Not a directory, no .mcap file, or a writer is still recording into it.
     """
     d = Path(directory)
@@ -1693,7 +1693,7 @@ def open_bag(directory, *, repair: bool = False) -> Reader:
 
     Raises
     ------
-    vtwin.errors.RecordingError
+    vtwin.base.errors.RecordingError
         The bag is unreadable as it is (a file ends inside a chunk, metadata.yaml missing) and ``repair`` is
         False: the message says to run ``vtwin bag repair DIR``. A bag that is readable but unindexed (killed
         writer, or being recorded) is opened with a :class:`~vessel_sim.recording.RecordingWarning`.

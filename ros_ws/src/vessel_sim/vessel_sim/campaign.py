@@ -22,10 +22,10 @@ The truth of each case is written to ``<out>/<dir>.truth.json``, outside the cas
 a README in ``<out>`` says that the diagnosis tool must never read it.  Generation is
 deterministic: the same case, seed and mode give byte-identical recordings.
 
-Hydrodynamic database.  ``vtwin.model.database_key`` hashes the hull mesh, the environment, the
+Hydrodynamic database.  ``vtwin.hydro.model.database_key`` hashes the hull mesh, the environment, the
 frequency/heading grids *and the rotation centre (the CoG)*.  Damping, radii of gyration, wells,
 points and mooring do not enter it, but a KG change does: :func:`truth_database` then moves the
-twin's (shipped) database to the truth CoG with :func:`vtwin.hydrodb.transformed`, an exact rigid
+twin's (shipped) database to the truth CoG with :func:`vtwin.hydro.hydrodb.transformed`, an exact rigid
 transform, after checking that nothing else of the BEM input differs.  No BEM solve is ever run.
 
 Timing and frames.  Recording time 0 is the release of a decay, or ``settle_s`` after the
@@ -53,13 +53,15 @@ import numpy as np
 import yaml
 
 from vtwin import DOF_NAMES
-from vtwin.effects import EFFECT_IDS, EffectError, apply_effect
-from vtwin.errors import VtwinError
-from vtwin.model import VesselModel, build_model, database_key, derived_database, load_database
-from vtwin.spectra import PAPER_SCALE, PAPER_WHITE_NOISE_CORNERS, froude_scale_frequency, jonswap, trapezoid_white_noise
-from vtwin.timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, wave_ramp
-from vtwin.vessel import Vessel, load_vessel, parse_vessel
-from vtwin.waves import WaveField
+from vtwin.diagnosis.effects import EFFECT_IDS, EffectError, apply_effect
+from vtwin.base.errors import VtwinError
+from vtwin.hydro.model import VesselModel, build_model, database_key, derived_database, load_database
+from vtwin.signals.spectra import (
+    PAPER_SCALE, PAPER_WHITE_NOISE_CORNERS, froude_scale_frequency, jonswap, trapezoid_white_noise
+)
+from vtwin.dynamics.timedomain import SimulationOptions, TimeDomainTwin, point_kinematics, wave_ramp
+from vtwin.hydro.vessel import Vessel, load_vessel, parse_vessel
+from vtwin.hydro.waves import WaveField
 
 from .recording import RecordingWriter
 
@@ -72,7 +74,7 @@ __all__ = [
 LOG = logging.getLogger(__name__)
 
 EFFECTS = EFFECT_IDS
-"""Effect ids a case can conceal (the ids of issue 5's report, :data:`vtwin.effects.EFFECT_IDS`)."""
+"""Effect ids a case can conceal (the ids of issue 5's report, :data:`vtwin.diagnosis.effects.EFFECT_IDS`)."""
 
 TRUTH_SUFFIX = ".truth.json"
 TRUTH_SCHEMA = "concealed_truth/1"
@@ -286,7 +288,7 @@ CAMPAIGNS = {
 
 # ----------------------------------------------------------------------------- effects
 def _doc(effect):
-    """The truth's vessel-file change: the core recipe (vtwin.effects), errors as CampaignError."""
+    """The truth's vessel-file change: the core recipe (vtwin.diagnosis.effects), errors as CampaignError."""
     def change(doc, p):
         try:
             return apply_effect(doc, effect, p)
@@ -429,7 +431,7 @@ def default_cases() -> dict[str, Case]:
 # ----------------------------------------------------------------------------- truth set-up
 def truth_database(twin_model: VesselModel, twin_ds, truth_model: VesselModel):
     """The hydrodynamic database of the truth, derived from the twin's (never a new BEM solve):
-    :func:`vtwin.model.derived_database` (the twin's own, or moved to the truth's CoG)."""
+    :func:`vtwin.hydro.model.derived_database` (the twin's own, or moved to the truth's CoG)."""
     try:
         return derived_database(truth_model, twin_model, twin_ds)
     except VtwinError as e:
@@ -480,7 +482,7 @@ def _twin(name_or_path):
 
 def truth_setup(case: Case) -> TruthSetup:
     """Load the twin, build the truth vessel file, model and database of a case."""
-    from vtwin.response import natural_frequency
+    from vtwin.dynamics.response import natural_frequency
 
     case.validate()
     twin, twin_model, twin_ds, twin_key = _twin(case.vessel)
@@ -607,7 +609,7 @@ def _write_trial(path: Path, setup: TruthSetup, trial: Trial, sensor: SensorMode
 # ----------------------------------------------------------------------------- truth facts
 def _derived(setup: TruthSetup, trials: list[Trial]) -> dict:
     """Numbers that follow from the concealed parameters (for the tests of the diagnosis tool)."""
-    from vtwin.response import critical_damping, natural_frequency
+    from vtwin.dynamics.response import critical_damping, natural_frequency
 
     tw, tr = setup.twin_model, setup.truth_model
     i = DOF_NAMES.index("roll")
@@ -722,7 +724,7 @@ def generate_case(case: Case, out_dir, *, quick: bool = False, seed: int = 0, tr
         "generator": {"module": "vessel_sim.campaign", "seed": int(seed), "quick": bool(quick),
                       "twin_database_key": setup.twin_database_key,
                       "truth_database": ("twin's" if setup.truth_ds is setup.twin_ds else
-                                         "twin's moved to the truth CoG (vtwin.hydrodb.transformed)")},
+                                         "twin's moved to the truth CoG (vtwin.hydro.hydrodb.transformed)")},
         "trials": [{"name": t.name, "recording": f"{case.directory}/{t.name}", **t.message(sensor.rate_hz),
                     "truth_run": runs[t.name]} for t in all_trials],
         "truth_vessel_yaml": setup.truth.text,

@@ -1,7 +1,7 @@
 """``vtwin diagnose``: find the physics the twin left out, from recordings (the adapter).
 
 Reads ``recording/1`` rosbag2 recordings (directories or bare .mcap files, or directories that hold
-several), turns them into :class:`vtwin.locate.TrialData`, runs :func:`vtwin.diagnose.diagnose`,
+several), turns them into :class:`vtwin.diagnosis.locate.TrialData`, runs :func:`vtwin.diagnosis.diagnose.diagnose`,
 the PySINDy baseline, and writes ``OUTDIR/report.json``, the improved vessel file, plots and
 ``OUTDIR/diagnosis.rrd`` (recording, twin before and twin after on one timeline).
 
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from vtwin.errors import VtwinError
+from vtwin.base.errors import VtwinError
 
 from .recording import RecordingError, read_recording
 
@@ -55,7 +55,7 @@ def find_recordings(paths) -> list[Path]:
 
 def load_trials(paths) -> tuple[list, list, str | None]:
     """(trials, notes, vessel YAML the recordings carry or None)."""
-    from vtwin.locate import trial_from_recording
+    from vtwin.diagnosis.locate import trial_from_recording
 
     trials, notes, texts = [], [], set()
     names = set()
@@ -82,7 +82,7 @@ def load_trials(paths) -> tuple[list, list, str | None]:
 
 
 def _twin_doc(twin: str | None, carried: str | None):
-    from vtwin.vessel import load_vessel
+    from vtwin.hydro.vessel import load_vessel
 
     if twin:
         v = load_vessel(twin)
@@ -127,9 +127,9 @@ def main(argv=None) -> int:
 
 
 def _run(a, say) -> int:
-    from vtwin.diagnose import DiagnoseOptions, diagnose
-    from vtwin.diagnose_report import prepare_trials, sindy_comparison, write_outputs
-    from vtwin.effects import EFFECT_IDS
+    from vtwin.diagnosis.diagnose import DiagnoseOptions, diagnose
+    from vtwin.diagnosis.diagnose_report import prepare_trials, sindy_comparison, write_outputs
+    from vtwin.diagnosis.effects import EFFECT_IDS
 
     t0 = time.perf_counter()
     trials, notes, carried = load_trials(a.recorded)
@@ -160,7 +160,7 @@ def _run(a, say) -> int:
                           extra_notes=notes)
     if not a.no_rrd:
         from .diagnose_rrd import write_diagnosis_rrd
-        from vtwin.locate import recorded_channels
+        from vtwin.diagnosis.locate import recorded_channels
 
         runs = {}
         for tr in trials:

@@ -14,7 +14,7 @@ unit named in the channel).
 
 Time: one timeline, ``trial_time`` (a duration, s), the time of each sample in its trial as given.
 Series names and colours are static ``SeriesLines``: recorded light grey (the viewer's dark-theme
-counterpart of the black used in :mod:`vtwin.diagnose_plots`), before red, after blue (tab:red,
+counterpart of the black used in :mod:`vtwin.diagnosis.diagnose_plots`), before red, after blue (tab:red,
 tab:blue). Each series is written with one ``send_columns`` call, to a ``RecordingStream`` saved to
 the file (no global stream, no network).
 """

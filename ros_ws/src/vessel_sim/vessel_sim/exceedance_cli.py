@@ -1,10 +1,10 @@
 """``vtwin exceedance``: amplitude exceedance of one recorded channel against Rayleigh (the adapter).
 
-Reads a ``recording/1`` recording, picks one channel and runs :func:`vtwin.exceedance.exceedance_analysis`
+Reads a ``recording/1`` recording, picks one channel and runs :func:`vtwin.signals.exceedance.exceedance_analysis`
 (van Kessel & van der Velde Figs. 11-13: probability density and exceedance of the amplitudes, the
 Rayleigh law of the same record, a fitted Weibull tail, most probable maxima in an exposure).
 
-Channels (:func:`vtwin.locate.recorded_channels`, plus the wave probes):
+Channels (:func:`vtwin.diagnosis.locate.recorded_channels`, plus the wave probes):
 
 * ``surge``, ``sway``, ``heave`` (m); ``roll``, ``pitch``, ``yaw`` (reported in deg);
 * ``<point>/acc_x`` .. ``acc_z`` (m/s^2, specific force), ``<point>/gyro_x`` .. ``gyro_z`` (reported in deg/s);
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vtwin.errors import VtwinError
+from vtwin.base.errors import VtwinError
 
 __all__ = ["main", "channel_series", "ExceedanceInputError"]
 
@@ -39,7 +39,7 @@ class ExceedanceInputError(VtwinError):
 
 
 def _all_channels(trial) -> dict:
-    from vtwin.locate import recorded_channels
+    from vtwin.diagnosis.locate import recorded_channels
 
     out = dict(recorded_channels(trial))
     for name, (t, _xy, eta) in (trial.probes or {}).items():
@@ -61,7 +61,7 @@ def _unit(channel: str) -> tuple[str, float]:
 def channel_series(rec, channel: str):
     """(t_s, values in SI) of ``channel`` in a read recording; :class:`ExceedanceInputError` listing the
     available channels if it is not there."""
-    from vtwin.locate import trial_from_recording
+    from vtwin.diagnosis.locate import trial_from_recording
 
     chans = _all_channels(trial_from_recording(rec))
     if channel not in chans:
@@ -117,7 +117,7 @@ def main(argv=None) -> int:
 
 
 def _run(a) -> int:
-    from vtwin.exceedance import exceedance_analysis, plot_exceedance_analysis
+    from vtwin.signals.exceedance import exceedance_analysis, plot_exceedance_analysis
 
     from .recording import read_recording
 

@@ -20,7 +20,7 @@ Positions (probes, watch points) are horizontal, in the world frame relative to 
 hydro frame), m. The relative wave elevation at a watch point (``Vessel.watch_points``: the vessel
 file's ``clearance_points`` and ``leg_<name>`` per leg) is the incident wave elevation at its rest
 position minus its vertical displacement, m, positive when the water rises towards the point
-(:func:`vtwin.relative_motion.relative_elevation_series`).
+(:func:`vtwin.dynamics.relative_motion.relative_elevation_series`).
 
 ``header.stamp`` is the sample time: simulation time from 0 s, or ``start_time_ns`` + t.
 Orientation quaternions follow R = Rz(yaw) Ry(pitch) Rx(roll) (REP 103, body to world).
@@ -52,8 +52,8 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import Reader, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
 from rosbags.typesys import Stores, get_typestore
-from vtwin.errors import RecordingError
-from vtwin.waves import HEADING_CONVENTIONS
+from vtwin.base.errors import RecordingError
+from vtwin.hydro.waves import HEADING_CONVENTIONS
 
 from vessel_sim import topics as T
 from vessel_sim.mcap_fast import messages_by_topic
@@ -455,7 +455,7 @@ class RecordingWriter:
     watch_points : dict of str to (float, float), optional
         Watch points of the relative wave elevation (topics /vessel/watch/<name>/relative_elevation):
         name -> rest (x, y) relative to the mean CoG in the world frame (m), as
-        :func:`vtwin.live.watch_point_xy`; default none.
+        :func:`vtwin.dynamics.live.watch_point_xy`; default none.
     start_time_ns : int, optional
         Stamp of t = 0 (ns since the epoch); 0 keeps simulation time from 0 s.
     with_twist, with_clock : bool, optional
@@ -468,7 +468,7 @@ class RecordingWriter:
 
     Raises
     ------
-    vtwin.errors.RecordingError
+    vtwin.base.errors.RecordingError
         The path exists (and ``overwrite`` is False), or an argument breaks the schema.
     """
 
@@ -570,7 +570,7 @@ class RecordingWriter:
 
         Raises
         ------
-        vtwin.errors.RecordingError
+        vtwin.base.errors.RecordingError
             Wrong shapes, undeclared or missing points/probes/watch points, non-increasing or negative
             times.
         """
@@ -732,7 +732,7 @@ def _open_reader(path) -> tuple[Path, Reader]:
 def open_reader(path) -> tuple[Path, Reader]:
     """(resolved path, opened ``rosbags.rosbag2.Reader``) of a rosbag2 directory or .mcap file.
 
-    Raises :class:`vtwin.errors.RecordingError` with what is wrong if it is not a readable recording.
+    Raises :class:`vtwin.base.errors.RecordingError` with what is wrong if it is not a readable recording.
     """
     return _open_reader(path)
 
@@ -789,7 +789,7 @@ def recording_info(path) -> dict:
 
     Raises
     ------
-    vtwin.errors.RecordingError
+    vtwin.base.errors.RecordingError
         The path is not a readable recording.
     """
     path, reader = _open_reader(path)
@@ -858,7 +858,7 @@ def read_recording(path, *, topics=None) -> Recording:
 
     Raises
     ------
-    vtwin.errors.RecordingError
+    vtwin.base.errors.RecordingError
         Not a recording; /trial missing or not JSON; neither /vessel/pose nor an IMU topic;
         a schema topic with the wrong message type; a requested topic that is not recorded;
         malformed messages.

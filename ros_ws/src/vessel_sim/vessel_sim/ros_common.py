@@ -73,7 +73,7 @@ def run(node_factory, argv=None) -> int:
     The node may define ``done`` (bool attribute) and ``close()`` (called once on the way out).
     Returns the process exit code (0, or 2 on a user-input error raised by the factory).
     """
-    from vtwin.errors import VtwinError
+    from vtwin.base.errors import VtwinError
 
     rclpy.init(args=argv if argv is not None else sys.argv)
     stop = {"flag": False}

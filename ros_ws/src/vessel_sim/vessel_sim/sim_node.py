@@ -5,7 +5,7 @@ vessel, sea state (kind, hs_m, tp_s, gamma, heading_deg, seed, amplitude_m, peri
 real_time_factor (0: as fast as the twin computes), nonlinear, duration_s (0: unlimited),
 use_sim_clock (publish /clock and stamp in simulation time from 0 s; False: wall-clock stamps, live).
 Sea state, heading and real-time factor may be changed while it runs (``ros2 param set``); the
-new waves start from the last published sample (:class:`vtwin.live.LiveTwin`).
+new waves start from the last published sample (:class:`vtwin.dynamics.live.LiveTwin`).
 
 The node is an adapter: messages are packed by :func:`vessel_sim.recording.encode_samples` (the same
 bytes a recording holds) and published raw.
@@ -20,8 +20,8 @@ import time
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from vtwin.live import LiveTwin
-from vtwin.sea_state import RANGES, SeaStateSetting
+from vtwin.dynamics.live import LiveTwin
+from vtwin.base.sea_state import RANGES, SeaStateSetting
 
 from . import topics as T
 from .recording import encode_samples, string_message, trial_json
@@ -40,7 +40,7 @@ class VesselSimNode(Node):
         p = self.declare_parameter
         p("vessel", "wtiv", text_param("built-in vessel name or vessel file path", read_only=True))
         p("kind", d.kind, text_param("sea state kind: irregular (JONSWAP), regular or calm"))
-        for name in SEA_PARAMS[1:]:  # ranges and descriptions: vtwin.sea_state.RANGES (one table)
+        for name in SEA_PARAMS[1:]:  # ranges and descriptions: vtwin.base.sea_state.RANGES (one table)
             lo, hi, what = RANGES[name]
             default = getattr(d, name)
             p(name, default, int_param(what, lo, hi) if isinstance(default, int) else float_param(what, lo, hi))
@@ -61,7 +61,7 @@ class VesselSimNode(Node):
         p("exit_when_done", True, text_param("stop the node when duration_s is reached", read_only=True))
         self.add_on_set_parameters_callback(self._on_set)
 
-        from vtwin.model import build_model, load_database
+        from vtwin.hydro.model import build_model, load_database
 
         gp = self.get_parameter
         self.model = build_model(gp("vessel").value)
@@ -185,7 +185,7 @@ class VesselSimNode(Node):
             limit = 2000
         s = self.twin.samples_until(target, max_samples=limit)
         if not self._notes_logged:  # after the first chunk (the radiation fit is made for it): what the
-            from vtwin.hydrocheck import notes_of  # database checks and the fit repaired or fell back to
+            from vtwin.hydro.hydrocheck import notes_of  # database checks and the fit repaired or fell back to
 
             for note in notes_of(self.ds) + self.twin.twin.radiation_notes:
                 self.get_logger().warning(note)

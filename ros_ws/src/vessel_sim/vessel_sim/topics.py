@@ -86,7 +86,7 @@ SCHEMA = (
     Topic("diagnostics", "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", recorded=False,
           what="the monitor's criteria statuses"),
     Topic("operability", "/operability", "std_msgs/msg/String", recorded=False,
-          what="the monitor's advice, JSON operability/1 (vtwin.advisor)"),
+          what="the monitor's advice, JSON operability/1 (vtwin.ops.advisor)"),
 )
 BY_KEY = {t.key: t for t in SCHEMA}
 

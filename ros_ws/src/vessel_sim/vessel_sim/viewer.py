@@ -49,8 +49,8 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from vtwin.errors import VtwinError
-from vtwin.vessel import vessel_from_text
+from vtwin.base.errors import VtwinError
+from vtwin.hydro.vessel import vessel_from_text
 
 from vessel_sim import topics as T
 
@@ -89,7 +89,7 @@ def polar_xy(headings_deg, radius) -> np.ndarray:
     A heading is the direction the waves travel towards (project convention: from +x towards +y,
     180 deg = head seas); it is drawn on the side the waves come from, in ship axes seen from
     above (forward = up, port = left): 180 deg (head seas) at the top, 0 deg (following) at the
-    bottom, 90 deg (waves from starboard) on the right. ``vtwin.operability.polar_plot`` draws the
+    bottom, 90 deg (waves from starboard) on the right. ``vtwin.ops.operability.polar_plot`` draws the
     same way.
 
     Parameters
@@ -233,10 +233,10 @@ class RerunLogger:
 
         Parameters
         ----------
-        vessel : vtwin.vessel.Vessel
+        vessel : vtwin.hydro.vessel.Vessel
             The vessel in force (points, loading.cog, drafts, Lpp).
-        mesh : vtwin.mesh.PanelMesh, optional
-            Hull mesh in the body frame; default :func:`vtwin.hull.hull_mesh` of the vessel.
+        mesh : vtwin.hydro.mesh.PanelMesh, optional
+            Hull mesh in the body frame; default :func:`vtwin.hydro.hull.hull_mesh` of the vessel.
             ``False`` draws no hull (points and frames only).
         """
         R0, t0 = vessel.equilibrium_transform()
@@ -258,7 +258,7 @@ class RerunLogger:
         rr.log("/world/vessel/body", rr.Transform3D(translation=-(R0 @ cog), mat3x3=R0), static=True,
                recording=rec)
         if mesh is None:
-            from vtwin.hull import hull_mesh
+            from vtwin.hydro.hull import hull_mesh
 
             mesh = hull_mesh(vessel)
         if mesh is not False:
@@ -574,7 +574,7 @@ def _read_monitor_topics(path: Path, start_time_ns: int):
 
 
 def _report_statuses(report, vessel_name: str) -> list[dict]:
-    """DiagnosticStatus-like dicts of a ``vtwin.monitor.MonitorReport``, named as the monitor node names them."""
+    """DiagnosticStatus-like dicts of a ``vtwin.ops.monitor.MonitorReport``, named as the monitor node names them."""
     out = []
     for r in report.results:
         crit = r.criterion
@@ -587,10 +587,10 @@ def _report_statuses(report, vessel_name: str) -> list[dict]:
 
 
 def _offline_diagnostics(rec, vessel, notes: list[str], every_s: float) -> list:
-    """Diagnostics computed from the recording by ``vtwin.monitor.monitor_recording`` (if it exists)."""
+    """Diagnostics computed from the recording by ``vtwin.ops.monitor.monitor_recording`` (if it exists)."""
     try:
-        from vtwin.criteria import load_criteria
-        from vtwin.monitor import monitor_recording
+        from vtwin.ops.criteria import load_criteria
+        from vtwin.ops.monitor import monitor_recording
     except ImportError as exc:
         notes.append(f"the recording has no /diagnostics and the offline monitor is not available ({exc}): "
                      "no utilisation/MSI panels")
@@ -605,7 +605,7 @@ def _offline_diagnostics(rec, vessel, notes: list[str], every_s: float) -> list:
         notes.append(f"offline monitor failed ({type(exc).__name__}: {exc}): no utilisation/MSI panels")
         LOG.warning(notes[-1])
         return []
-    notes.append(f"/diagnostics computed offline (vtwin.monitor, default criteria, every {every_s:g} s)")
+    notes.append(f"/diagnostics computed offline (vtwin.ops.monitor, default criteria, every {every_s:g} s)")
     return [(float(r.t_s), _report_statuses(r, vessel.name)) for r in reports]
 
 
@@ -649,7 +649,7 @@ def to_rerun(recording_dir, out_rrd, *, max_rate_hz: float = 20.0, application_i
     Notes
     -----
     If the recording has no /diagnostics, they are computed offline with
-    ``vtwin.monitor.monitor_recording`` (default criteria file) when that module imports; otherwise,
+    ``vtwin.ops.monitor.monitor_recording`` (default criteria file) when that module imports; otherwise,
     or if it fails, a note in ``ToRerunResult.notes`` (and the log) says why the panels are empty.
     """
     from vessel_sim.recording import read_recording
@@ -675,7 +675,7 @@ def to_rerun(recording_dir, out_rrd, *, max_rate_hz: float = 20.0, application_i
     if vessel is not None:
         mesh = None
         try:
-            from vtwin.hull import hull_mesh
+            from vtwin.hydro.hull import hull_mesh
 
             mesh = hull_mesh(vessel, panel_size=mesh_panel_size_m)
         except VtwinError as exc:

@@ -27,13 +27,13 @@ from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
-from vtwin.errors import VtwinError
+from vtwin.base.errors import VtwinError
 
 from vessel_sim import topics as T
 from vessel_sim.recording import rpy_from_quaternion
 from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, int_param, run, stamp_ns, text_param
 from vessel_sim.viewer import RerunLogger, blueprint, serve_web, spawn_viewer
-from vtwin.vessel import vessel_from_text
+from vtwin.hydro.vessel import vessel_from_text
 
 _EPOCH_2000_NS = 946_684_800 * 1_000_000_000  # stamps before 2000-01-01 are simulation time
 SINKS = ("serve", "spawn", "save", "connect")

@@ -17,16 +17,16 @@ from pathlib import Path
 
 import numpy as np
 
-from . import DOF_NAMES
-from .errors import VtwinError
-from .sea_state import DEFAULT as DEFAULT_SEA
+from vtwin import DOF_NAMES
+from vtwin.base.errors import VtwinError
+from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
 
 LOG = logging.getLogger("vtwin")
 
 
 def _emit(args, payload: dict, text: str):
     if getattr(args, "json", False):
-        from .jsonsafe import json_safe
+        from vtwin.base.jsonsafe import json_safe
 
         json.dump(json_safe(payload), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write("\n")
@@ -36,15 +36,15 @@ def _emit(args, payload: dict, text: str):
 
 # ----------------------------------------------------------------------------- commands
 def cmd_vessels(args):
-    from .vessel import builtin_vessels
+    from vtwin.hydro.vessel import builtin_vessels
 
     names = builtin_vessels()
     _emit(args, {"vessels": names}, "\n".join(names))
 
 
 def cmd_hydrostatics(args):
-    from .hydrostatics import HydrostaticModel, check_displacement
-    from .vessel import load_vessel
+    from vtwin.hydro.hydrostatics import HydrostaticModel, check_displacement
+    from vtwin.hydro.vessel import load_vessel
 
     v = load_vessel(args.vessel)
     hm = HydrostaticModel(v)
@@ -56,7 +56,7 @@ def cmd_hydrostatics(args):
     out.update(vessel=v.name, gz_curve={"heel_deg": h, "gz_m": gz, "sinkage_m": sink, "trim_deg": trim,
                                         "free_trim": args.free_trim})
     if args.plot:
-        from .report import plot_gz
+        from vtwin.pages.report import plot_gz
         plot_gz(args.plot, {v.name: (h, gz)}, gm={v.name: hs.gm_t_m})
     text = (f"{v.name}: displacement {out['displacement_t']:.0f} t, KB {hs.kb_m:.2f} m, "
             f"BM_T {hs.bm_t_m:.2f} m, GM_T {hs.gm_t_m:.2f} m, GM_L {hs.gm_l_m:.1f} m, "
@@ -66,8 +66,8 @@ def cmd_hydrostatics(args):
 
 
 def cmd_hydro(args):
-    from . import bem, hydrocheck, hydrodb
-    from .model import SHIPPED_DIR, bem_arguments, build_model, cache_dir, checked_database, database_key
+    from vtwin.hydro import bem, hydrocheck, hydrodb
+    from vtwin.hydro.model import SHIPPED_DIR, bem_arguments, build_model, cache_dir, checked_database, database_key
 
     model = build_model(args.vessel)
     if args.free_surface:
@@ -75,7 +75,7 @@ def cmd_hydro(args):
     v = model.vessel
     key = database_key(model)
     if v.hydro.database is not None:
-        from .model import load_database
+        from vtwin.hydro.model import load_database
 
         target, status = Path(v.hydro.database), "file"
         ds = load_database(model)
@@ -118,7 +118,7 @@ def cmd_hydro(args):
 
 
 def _check_line(name: str, c: dict) -> str:
-    """One line of ``vtwin hydro --check`` for one check of :func:`vtwin.hydrocheck.check`."""
+    """One line of ``vtwin hydro --check`` for one check of :func:`vtwin.hydro.hydrocheck.check`."""
     if c.get("ok") is None:
         return f"skipped: {c.get('skipped', '')}"
     head = "ok  " if c["ok"] else "FAIL"
@@ -143,7 +143,7 @@ def _hydro_free_surface(args, model):
     """``vtwin hydro VESSEL --free-surface``: diffracted / radiated elevation at the watch points."""
     import json as _json
 
-    from .model import free_surface_database, free_surface_points
+    from vtwin.hydro.model import free_surface_database, free_surface_points
 
     pts = free_surface_points(model)
     existing = None if args.force else free_surface_database(model)
@@ -160,21 +160,21 @@ def _hydro_free_surface(args, model):
 
 
 def _model_and_db(vessel):
-    from .model import build_model, load_database
+    from vtwin.hydro.model import build_model, load_database
 
     model = build_model(vessel)
     return model, load_database(model)
 
 
 def _db_notes(ds) -> list:
-    """What the database checks repaired or found (``vtwin.hydrocheck``), for the ``notes`` of a JSON output."""
-    from .hydrocheck import notes_of
+    """What the database checks repaired or found (``vtwin.hydro.hydrocheck``), for the ``notes`` of a JSON output."""
+    from vtwin.hydro.hydrocheck import notes_of
 
     return notes_of(ds)
 
 
 def cmd_rao(args):
-    from .response import compute_rao, natural_periods
+    from vtwin.dynamics.response import compute_rao, natural_periods
 
     model, ds = _model_and_db(args.vessel)
     beta = math.radians(args.heading_deg)
@@ -185,7 +185,7 @@ def cmd_rao(args):
         scale = 180 / math.pi if i >= 3 else 1.0
         dofs[name] = {"amplitude": np.abs(x) * scale, "phase_deg": np.degrees(np.angle(x)),
                       "unit": "deg/m" if i >= 3 else "m/m"}
-    from .relative_motion import elevation_model, relative_elevation_rao, static_clearance
+    from vtwin.dynamics.relative_motion import elevation_model, relative_elevation_rao, static_clearance
 
     rel = {}
     for name, r in model.vessel.watch_points.items():
@@ -197,7 +197,7 @@ def cmd_rao(args):
            "dofs": dofs, "relative_elevation": rel, "relative_elevation_model": elevation_model(model),
            "natural_periods_s": nat, "notes": list(rao.notes) + _db_notes(ds)}
     if args.plot:
-        from .report import plot_raos
+        from vtwin.pages.report import plot_raos
         plot_raos(args.plot, {f"{args.heading_deg:g} deg": rao}, title=model.vessel.name)
     text = (f"{model.vessel.name}, heading {args.heading_deg:g} deg: natural periods "
             + ", ".join(f"{k} {v:.2f} s" for k, v in nat.items())
@@ -209,7 +209,7 @@ def cmd_rao(args):
 
 
 def sea_state_from_args(args, heading_deg):
-    from .response import WaveSpectrum
+    from vtwin.dynamics.response import WaveSpectrum
 
     return WaveSpectrum.jonswap(args.hs_m, args.tp_s, args.gamma, heading_deg, spreading_s=args.spreading_s,
                             n_directions=args.n_directions)
@@ -220,7 +220,7 @@ def _pick(st: dict) -> dict:
 
 
 def cmd_response(args):
-    from .seakeeping import sea_state_response
+    from vtwin.dynamics.seakeeping import sea_state_response
 
     model, ds = _model_and_db(args.vessel)
     sea = sea_state_from_args(args, args.heading_deg)
@@ -252,7 +252,7 @@ def cmd_response(args):
 
 
 def cmd_report(args):
-    from .report import frequency_domain_report
+    from vtwin.pages.report import frequency_domain_report
 
     out_dir = Path(args.out) / Path(args.vessel).stem
     summary = frequency_domain_report(args.vessel, out_dir, hs_m=args.hs_m, tp_s=args.tp_s, gamma=args.gamma,
@@ -262,27 +262,27 @@ def cmd_report(args):
 
 def cmd_validate(args):
     if args.part == "time":
-        from .validation_td import write_timedomain_validation
+        from vtwin.pages.validation_td import write_timedomain_validation
 
         out = args.out or "docs/validation_timedomain.md"
         res = write_timedomain_validation(out, quick=args.quick)
     elif args.part == "operations":
-        from .validation_operations import write_operations_validation
+        from vtwin.pages.validation_operations import write_operations_validation
 
         out = args.out or "docs/validation_operations.md"
         res = write_operations_validation(out, quick=args.quick)
     elif args.part == "hulls":
-        from .validation_hulls import write_page
+        from vtwin.pages.validation_hulls import write_page
 
         out = args.out or "docs/validation_hulls.md"
         res = write_page(out)
     elif args.part == "operability":
-        from .validation_ops import write_operability_validation
+        from vtwin.pages.validation_ops import write_operability_validation
 
         out = args.out or "docs/validation_operability.md"
         res = write_operability_validation(out, quick=args.quick)
     else:
-        from .validation import write_validation
+        from vtwin.pages.validation import write_validation
 
         out = args.out or "docs/validation.md"
         res = write_validation(out)
@@ -290,13 +290,13 @@ def cmd_validate(args):
 
 
 def cmd_import_wamit(args):
-    from . import hydrodb
-    from .wamit import read_wamit
+    from vtwin.hydro import hydrodb
+    from vtwin.hydro.wamit import read_wamit
 
     ds = read_wamit(args.prefix, rho=args.rho, g=args.g, ulen=args.ulen, water_depth=args.water_depth_m,
                     rotation_center=tuple(args.rotation_center_m))
     hydrodb.save(ds, args.out)
-    from .hydrocheck import check
+    from vtwin.hydro.hydrocheck import check
 
     rep = check(ds)  # the file holds the import as read; failing frequencies are dropped where it is used
     lines = [f"database written to {args.out}",
@@ -310,8 +310,8 @@ def cmd_import_wamit(args):
 
 
 def _waves_from_args(args, model, ds):
-    from .live import waves_for
-    from .sea_state import SeaStateSetting
+    from vtwin.dynamics.live import waves_for
+    from vtwin.base.sea_state import SeaStateSetting
 
     if args.regular_amplitude_m is not None:
         if args.regular_period_s is None:
@@ -331,7 +331,7 @@ def _waves_from_args(args, model, ds):
 def _watch_statistics(model, waves, res, keep, ramp_s) -> dict:
     """Relative wave elevation at the watch points over a run (samples ``keep``): significant (2 std),
     the largest, the smallest air gap and the immersions counted (down-crossings of a zero air gap)."""
-    from .relative_motion import relative_elevation_series
+    from vtwin.dynamics.relative_motion import relative_elevation_series
 
     out = {}
     for p, r in model.vessel.watch_points.items():
@@ -346,7 +346,7 @@ def _watch_statistics(model, waves, res, keep, ramp_s) -> dict:
 
 
 def cmd_simulate(args):
-    from .timedomain import SimulationOptions, TimeDomainTwin
+    from vtwin.dynamics.timedomain import SimulationOptions, TimeDomainTwin
 
     model, ds = _model_and_db(args.vessel)
     twin = TimeDomainTwin(model, ds, strict_radiation=args.strict_radiation)
@@ -395,7 +395,7 @@ def cmd_simulate(args):
     out["watch_points"] = _watch_statistics(model, waves, res, keep, args.ramp_s)
     out["leg_impact"] = None
     if model.vessel.legs is not None and np.count_nonzero(keep) > 10:
-        from .leg_impact import LegImpactError, impact_coefficients, record_impact
+        from vtwin.dynamics.leg_impact import LegImpactError, impact_coefficients, record_impact
 
         try:
             out["leg_impact"] = record_impact(res.t[keep], res.x[keep, 3], res.x[keep, 4],
@@ -426,7 +426,7 @@ def _pick_ts(st: dict) -> dict:
 
 
 def cmd_decay(args):
-    from .timedomain import TimeDomainTwin, decay_test
+    from vtwin.dynamics.timedomain import TimeDomainTwin, decay_test
 
     model, ds = _model_and_db(args.vessel)
     twin = TimeDomainTwin(model, ds, strict_radiation=args.strict_radiation)
@@ -456,13 +456,13 @@ def cmd_decay(args):
 
 def _cmd_limits(args, model, ds, crit):
     """``vtwin operability VESSEL --mode MODE [--scatter FILE]``: limiting Hs per Tp and heading."""
-    from .limits import DEFAULT_TP_GRID_S, limiting_hs_table, plot_limits, scatter_operability
+    from vtwin.ops.limits import DEFAULT_TP_GRID_S, limiting_hs_table, plot_limits, scatter_operability
 
     if args.mode not in crit.modes:
         raise ValueError(f"no operation mode {args.mode!r} in {crit.path}; choose one of: {', '.join(crit.modes)}")
     sc = None
     if args.scatter:
-        from .scatter import load_scatter
+        from vtwin.signals.scatter import load_scatter
 
         sc = load_scatter(args.scatter)
     gamma = args.gamma if args.gamma is not None else (float(sc.gamma) if sc is not None else DEFAULT_SEA.gamma)
@@ -512,8 +512,8 @@ def _cmd_limits(args, model, ds, crit):
 
 
 def cmd_operability(args):
-    from .criteria import load_criteria
-    from .operability import polar_plot, predict
+    from vtwin.ops.criteria import load_criteria
+    from vtwin.ops.operability import polar_plot, predict
 
     model, ds = _model_and_db(args.vessel)
     crit = load_criteria(args.criteria)

@@ -74,8 +74,8 @@ def _predictor(vessel, criteria, exposure_s):
     cache = {}
 
     def predictor(sea):
-        from vtwin.model import build_model, load_database
-        from vtwin.operability import predict
+        from vtwin.hydro.model import build_model, load_database
+        from vtwin.ops.operability import predict
 
         if not cache:
             cache["m"] = build_model(vessel)
@@ -99,11 +99,11 @@ def _monitor_offline(argv) -> int:
                    help="skip the frequency-domain prediction per heading (the node's operability:=false)")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
-    from vtwin.advisor import replay_documents
-    from vtwin.criteria import load_criteria
-    from vtwin.monitor import MonitorConfig, monitor_recording
-    from vtwin.vessel import vessel_from_text
-    from vtwin.sea_state import DEFAULT as DEFAULT_SEA
+    from vtwin.ops.advisor import replay_documents
+    from vtwin.ops.criteria import load_criteria
+    from vtwin.ops.monitor import MonitorConfig, monitor_recording
+    from vtwin.hydro.vessel import vessel_from_text
+    from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
 
     from vessel_sim.recording import read_recording
 
@@ -122,7 +122,7 @@ def _monitor_offline(argv) -> int:
     rows = [{"name": r.name, "level": r.level, "value": r.value, "limit": r.limit, "utilisation": r.utilisation}
             for r in rep.results]
     if a.json:
-        from vtwin.jsonsafe import json_safe
+        from vtwin.base.jsonsafe import json_safe
 
         print(json.dumps(json_safe({"t_s": rep.t_s, "filled_s": rep.filled_s, "warming_up": rep.warming_up,
                                     "results": rows, "operability": docs[-1]}), indent=1, allow_nan=False))
@@ -152,7 +152,7 @@ def main(argv=None) -> int:
         from vtwin.cli import main as core_main
 
         return core_main(argv, recording_sink=_recording_sink)
-    from vtwin.errors import VtwinError
+    from vtwin.base.errors import VtwinError
 
     try:
         if cmd == "up":

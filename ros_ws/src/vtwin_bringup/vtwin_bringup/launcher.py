@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[4]  # repository root (ros_ws/src/vtwin_bringup/vtwin_bringup/...)
 
 from vessel_sim import topics as T
-from vtwin.sea_state import DEFAULT as DEFAULT_SEA
+from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
 
 from vessel_sim.ros_common import READY  # nodes log a line starting with this once their subscriptions exist
 
@@ -187,7 +187,7 @@ def node_env(*, domain_id: int | None, network: str) -> dict:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vtwin up", description="run simulator + monitor + recorder (+ viewer)")
     p.add_argument("--vessel", default="wtiv", help="built-in vessel name or vessel file (default wtiv)")
-    d = DEFAULT_SEA  # the simulator node's own defaults (vtwin.sea_state): vtwin up and the node alone agree
+    d = DEFAULT_SEA  # the simulator node's own defaults (vtwin.base.sea_state): vtwin up and the node alone agree
     p.add_argument("--hs-m", type=float, default=d.hs_m)
     p.add_argument("--tp-s", type=float, default=d.tp_s)
     p.add_argument("--gamma", type=float, default=d.gamma)
@@ -274,7 +274,7 @@ def format_summary(summary: dict) -> str:
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    from vtwin.errors import VtwinError
+    from vtwin.base.errors import VtwinError
 
     rtf = args.real_time_factor if args.real_time_factor is not None else (10.0 if args.duration_s > 0 else 1.0)
     stamp = time.strftime("%Y%m%d_%H%M%S")

@@ -288,7 +288,7 @@ modes:
             deg (135 deg), at Hs 1.8 m scaled by 2.5/1.8, over the roll period 17.63 s (Table 6,
             CFD full scale) and, for pitch (no period published), Table 3's Tp 8.2 s; with the wtiv
             file's leg stiffnesses and the twin's inertia including added inertia
-            (vtwin.leg_impact.impact_coefficients), rounded down; docs/validation_operations.md
+            (vtwin.dynamics.leg_impact.impact_coefficients), rounded down; docs/validation_operations.md
             prints the forces (section 2). The
             leg's structural capacity is not published: replace with the allowable impact loads of
             the legs when known.
@@ -321,7 +321,7 @@ modes:
         note: >-
           Recalled from Faltinsen's Table 8.1, not re-read here (as the NORDFORSK task criteria
           above). The relative elevation is the incident wave, plus the diffracted and radiated
-          waves where the vessel has a free-surface database (vtwin.relative_motion), minus the deck
+          waves where the vessel has a free-surface database (vtwin.dynamics.relative_motion), minus the deck
           edge's vertical motion.
       - id: deck_wetness_per_hour
         location: "deck_edge*"

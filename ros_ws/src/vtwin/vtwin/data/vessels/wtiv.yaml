@@ -100,7 +100,7 @@ legs:
     cantilever (40 m water + hull and guide) of a 9 m x 0.1 m steel tube, 3 EI / L^3 = 1.4e8 N/m,
     in series with the soil's 32 (1 - nu) G R / (7 - 8 nu) = 3.7e8 N/m: 1.0e8 N/m. k_v: a
     jacking system of about 2e9 N/m in series with the soil's 4 G R / (1 - nu) = 4.3e8 N/m:
-    3.5e8 N/m. Used only by the DP jack-down impact estimate (vtwin.leg_impact, docs/operations.md).
+    3.5e8 N/m. Used only by the DP jack-down impact estimate (vtwin.dynamics.leg_impact, docs/operations.md).
   positions_m:
     fwd_port: [97.7, 20.8]
     fwd_stbd: [97.7, -20.8]

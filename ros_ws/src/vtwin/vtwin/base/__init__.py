@@ -1,0 +1,3 @@
+"""Layer 0, base: errors, strict JSON, the sea-state setting, worker processes. Imports no other layer.
+
+See docs/architecture.md."""

@@ -1,0 +1,3 @@
+"""Layer 5, diagnosis: what the twin left out, from recordings (locate, effects, fit, report).
+
+See docs/architecture.md."""
