@@ -51,7 +51,9 @@ def _param_row(effect, truth, cand):
         return (f"offset_m of {tp.get('point')}", _fmt(tp.get("offset_m")),
                 f"{p.get('point')}: {_fmt(p['offset_m'])} +- {_fmt(u['offset_m'])}")
     if effect == "sensor_time_offset":
-        return (f"delay of {tp.get('channel')}", _fmt(tp.get("delay_s")),
+        # truth files before issue 15 named the recorded channel ("imu/<point>") and its delay_s
+        sensor = tp.get("sensor", str(tp.get("channel", "")).rpartition("/")[2])
+        return (f"delay of {sensor}", _fmt(tp.get("offset_s", tp.get("delay_s"))),
                 f"{p.get('sensor')}: {_fmt(p['offset_s'])} +- {_fmt(u['offset_s'], 2)} s")
     return "(none)", "-", "-"
 

@@ -150,7 +150,7 @@ def test_case_recordings_truth_and_description(gen, cid):
         d = np.asarray(tv.points[p["point"]]) - setup.twin.points[p["point"]]
         assert np.allclose(d, p["offset_m"]) and 1.0 <= np.linalg.norm(d) <= 2.0
     elif case.effect == "sensor_time_offset":
-        assert truth["channel_delays_s"] == {p["channel"]: p["delay_s"]}
+        assert truth["channel_delays_s"] == {f"imu/{p['sensor']}": p["offset_s"]}
     if case.effect in ("nonlinear_restoring", "sensor_time_offset", "none"):
         assert yaml.safe_load(truth["truth_vessel_yaml"]) == yaml.safe_load(twin_text)
     assert set(truth["sensor"]["biases"]["imu"]) == set(setup.twin.points)
@@ -232,7 +232,7 @@ def _lag_s(x, y, dt, max_lag=20):
 
 def test_sensor_time_offset_lags_one_channel(gen):
     res, setup, _ = gen("wtiv_sensor_time_offset")
-    delay = CASES["wtiv_sensor_time_offset"].parameters["delay_s"]
+    delay = CASES["wtiv_sensor_time_offset"].parameters["offset_s"]
     dt = 1 / CASES["wtiv_sensor_time_offset"].sensor.rate_hz
     for name in ("irregular_hs4.5", "decay_roll_5deg"):
         rec = _read(res, name)
@@ -326,7 +326,7 @@ def test_bad_cases_say_what_is_wrong():
     with pytest.raises(CampaignError, match="needs parameters"):
         truth_setup(Case("x", "wtiv", "gm_error", "?"))
     with pytest.raises(CampaignError, match="not a channel"):
-        truth_setup(Case("x", "wtiv", "sensor_time_offset", "?", {"channel": "imu/nowhere", "delay_s": 0.1}))
+        truth_setup(Case("x", "wtiv", "sensor_time_offset", "?", {"sensor": "nowhere", "offset_s": 0.1}))
     with pytest.raises(CampaignError, match="not in the vessel file"):
         truth_setup(Case("x", "wtiv", "sensor_lever_arm", "?", {"point": "nowhere", "offset_m": [1, 0, 0]}))
 

@@ -286,8 +286,7 @@ def test_sensor_time_offset_is_found_on_the_right_imu(campaign_dir):
     report, truth, _ = _run_case(campaign_dir, "wtiv_sensor_time_offset")
     first = _first(report)
     assert report["selected_effects"][:1] == ["sensor_time_offset"] and first["effect"] == "sensor_time_offset"
-    ch = truth["parameters"]["channel"].split("/", 1)[1]
-    assert first["parameters"]["sensor"] == ch
+    assert first["parameters"]["sensor"] == truth["parameters"]["sensor"]
     # 0.3 s concealed; 0.02 s: 0.4 of a 20 Hz sample (sub-sample correlation peak)
-    assert abs(first["parameters"]["offset_s"] - truth["parameters"]["delay_s"]) < 0.02
+    assert abs(first["parameters"]["offset_s"] - truth["parameters"]["offset_s"]) < 0.02
     _improves_on_held_out(first, 0.5)

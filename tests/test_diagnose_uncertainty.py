@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vtwin.diagnosis.diagnose import _trial_jackknife_std
+from vtwin.diagnosis.workspace import trial_jackknife_std
 
 
 def _campaign(rng, theta, n_trials, n_samples, trial_sd, noise_sd):
@@ -30,7 +30,7 @@ def test_jackknife_covers_the_truth_where_sample_errors_do_not():
         est = float(np.linalg.lstsq(x, y, rcond=None)[0][0])
         res = y - est * x[:, 0]
         sd_ls = float(np.sqrt(res @ res / (y.size - 1) / float(x[:, 0] @ x[:, 0])))
-        sd_jk = float(_trial_jackknife_std(-x, res, g)[0])
+        sd_jk = float(trial_jackknife_std(-x, res, g)[0])
         hits_jk += abs(est - 1.0) < sd_jk
         hits_ls += abs(est - 1.0) < sd_ls
     # 1 sd of a jackknife over 6 trials covers like a Student t with 5 degrees of freedom (0.64); the
@@ -47,7 +47,7 @@ def test_jackknife_agrees_with_least_squares_on_white_noise():
     est = float(np.linalg.lstsq(x, y, rcond=None)[0][0])
     res = y - est * x[:, 0]
     sd_ls = float(np.sqrt(res @ res / (y.size - 1) / float(x[:, 0] @ x[:, 0])))
-    sd_jk = float(_trial_jackknife_std(-x, res, g)[0])
+    sd_jk = float(trial_jackknife_std(-x, res, g)[0])
     assert 0.6 < sd_jk / sd_ls < 1.4, (sd_jk, sd_ls)
 
 
@@ -57,7 +57,7 @@ def test_jackknife_needs_two_trials_that_can_be_left_out():
     x = np.concatenate([np.linspace(-1, 1, 50), np.zeros(50)])[:, None]
     r = np.random.default_rng(1).normal(size=100)
     g = np.repeat([0, 1], 50)
-    assert np.isnan(_trial_jackknife_std(-x, r, g)[0])
+    assert np.isnan(trial_jackknife_std(-x, r, g)[0])
 
 
 def test_replay_cache_drops_the_least_recently_used_variants_first():
@@ -104,7 +104,9 @@ def test_a_hypothesis_without_a_fitted_parameter_needs_its_folds_no_worse_only()
     # +95.2 % on its folds (its concealed effect); a fold made worse still rejects it
     from types import SimpleNamespace
 
-    from vtwin.diagnosis.diagnose import DiagnoseOptions, _fold_floor, _GM, _Knuckle, _Nonlinear, _reasons
+    from vtwin.diagnosis.diagnose import DiagnoseOptions, _fold_floor, _reasons
+    from vtwin.diagnosis.effects.gm_error import GMError as _GM
+    from vtwin.diagnosis.effects.nonlinear_restoring import GZKnuckle as _Knuckle, MeshRestoring as _Nonlinear
 
     opts = DiagnoseOptions()
     fitted, free = _Knuckle, _Nonlinear

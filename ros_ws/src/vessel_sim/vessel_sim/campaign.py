@@ -53,7 +53,7 @@ import numpy as np
 import yaml
 
 from vtwin import DOF_NAMES
-from vtwin.diagnosis.effects import EFFECT_IDS, EffectError, apply_effect
+from vtwin.diagnosis.effects import EFFECT_IDS, LIBRARY, EffectError, apply_effect
 from vtwin.base.errors import VtwinError
 from vtwin.hydro.model import VesselModel, build_model, database_key, derived_database, load_database
 from vtwin.signals.spectra import (
@@ -287,37 +287,10 @@ CAMPAIGNS = {
 
 
 # ----------------------------------------------------------------------------- effects
-def _doc(effect):
-    """The truth's vessel-file change: the core recipe (vtwin.diagnosis.effects), errors as CampaignError."""
-    def change(doc, p):
-        try:
-            return apply_effect(doc, effect, p)
-        except EffectError as e:
-            raise CampaignError(str(e)) from None
-    return change
-
-
-@dataclass(frozen=True)
-class _Recipe:
-    doc: Callable | None = None  # (vessel YAML dict, parameters) -> truth YAML dict
-    options: Callable | None = None  # parameters -> SimulationOptions overrides
-    delays: Callable | None = None  # parameters -> {channel: delay s}
-    required: tuple = ()
-
-
-_RECIPES = {
-    "viscous_roll_damping": _Recipe(doc=_doc("viscous_roll_damping"), required=("roll_quadratic_N_m_s2_rad2",)),
-    "nonlinear_restoring": _Recipe(options=lambda p: {"nonlinear": True}),
-    "trapped_fluid": _Recipe(doc=_doc("trapped_fluid"), options=lambda p: {"wells": "dynamic"},
-                             required=("opening_fraction_of_well_area",)),
-    "gm_error": _Recipe(doc=_doc("gm_error"), required=("kg_offset_m",)),
-    "roll_inertia_error": _Recipe(doc=_doc("roll_inertia_error"), required=("kxx_factor",)),
-    "mooring_stiffness": _Recipe(doc=_doc("mooring_stiffness"), required=("stiffness_factor",)),
-    "sensor_lever_arm": _Recipe(doc=_doc("sensor_lever_arm"), required=("point", "offset_m")),
-    "sensor_time_offset": _Recipe(delays=lambda p: {p["channel"]: float(p["delay_s"])},
-                                  required=("channel", "delay_s")),
-    "none": _Recipe(),
-}
+# How a case conceals its effect is the effect's own (vtwin.diagnosis.effects: Effect.conceal); nothing here
+# names an effect.
+def _conceal(effect: str):
+    return LIBRARY[effect].conceal
 
 
 @dataclass(frozen=True)
@@ -335,9 +308,10 @@ class Case:
         ``opening_fraction_of_well_area`` [, ``discharge_coefficient``]; ``gm_error``:
         ``kg_offset_m``; ``roll_inertia_error``: ``kxx_factor``; ``mooring_stiffness``:
         ``stiffness_factor``; ``sensor_lever_arm``: ``point``, ``offset_m`` (true minus file
-        position, body frame); ``sensor_time_offset``: ``channel`` (``pose``, ``twist``,
-        ``imu/<point>``, ``probe/<name>``) and ``delay_s`` (the channel reports at t what happened
-        at t - delay); ``nonlinear_restoring`` and ``none``: nothing)
+        position, body frame); ``sensor_time_offset``: ``sensor`` (a point, or ``pose`` for the pose
+        and twist) and ``offset_s`` (the sensor reports at t what happened at t - offset), the names of
+        the diagnosis report; ``nonlinear_restoring`` and ``none``: nothing).  The effect's
+        ``Effect.conceal`` says which it needs)
     campaign : the trials; default: :data:`CAMPAIGNS` of the vessel
     sensor : the instruments
     """
@@ -351,9 +325,9 @@ class Case:
     sensor: SensorModel = field(default_factory=SensorModel)
 
     def validate(self):
-        if self.effect not in _RECIPES:
+        if self.effect not in LIBRARY:
             raise CampaignError(f"case {self.id}: unknown effect {self.effect!r}; use one of {', '.join(EFFECTS)}")
-        missing = [k for k in _RECIPES[self.effect].required if k not in self.parameters]
+        missing = [k for k in _conceal(self.effect).required if k not in self.parameters]
         if missing:
             raise CampaignError(f"case {self.id}: effect {self.effect} needs parameters {missing}")
         if not self.id or not all(c.isalnum() or c in "_-" for c in self.id):
@@ -378,16 +352,19 @@ class Case:
 
     def truth_document(self, twin_doc: dict) -> dict:
         """The truth's vessel file (a changed copy of the twin's YAML document)."""
-        doc = json.loads(json.dumps(twin_doc))  # deep copy (YAML of a vessel file is JSON-able)
-        r = _RECIPES[self.effect]
-        return r.doc(doc, self.parameters) if r.doc else doc
+        if not _conceal(self.effect).vessel_file:
+            return json.loads(json.dumps(twin_doc))  # deep copy (YAML of a vessel file is JSON-able)
+        try:
+            return apply_effect(twin_doc, self.effect, self.parameters)
+        except EffectError as e:
+            raise CampaignError(str(e)) from None
 
     def truth_options(self) -> dict:
-        r = _RECIPES[self.effect]
+        r = _conceal(self.effect)
         return dict(r.options(self.parameters)) if r.options else {}
 
     def delays(self) -> dict:
-        r = _RECIPES[self.effect]
+        r = _conceal(self.effect)
         return dict(r.delays(self.parameters)) if r.delays else {}
 
 
@@ -421,7 +398,7 @@ def default_cases() -> dict[str, Case]:
         Case("wtiv_sensor_time_offset", "wtiv", "sensor_time_offset",
              "The IMU at P5_helideck is logged 0.3 s late (its samples stamped t hold what happened at t - 0.3 s); "
              "vessel and all other channels as the file.",
-             {"channel": "imu/P5_helideck", "delay_s": 0.3}),
+             {"sensor": "P5_helideck", "offset_s": 0.3}),
         Case("wtiv_control", "wtiv", "none",
              "Control: the truth is the twin; only the sensor noise and biases differ from a twin run.", {}),
     ]
@@ -609,7 +586,7 @@ def _write_trial(path: Path, setup: TruthSetup, trial: Trial, sensor: SensorMode
 # ----------------------------------------------------------------------------- truth facts
 def _derived(setup: TruthSetup, trials: list[Trial]) -> dict:
     """Numbers that follow from the concealed parameters (for the tests of the diagnosis tool)."""
-    from vtwin.dynamics.response import critical_damping, natural_frequency
+    from vtwin.dynamics.response import natural_frequency
 
     tw, tr = setup.twin_model, setup.truth_model
     i = DOF_NAMES.index("roll")
@@ -617,32 +594,10 @@ def _derived(setup: TruthSetup, trials: list[Trial]) -> dict:
                   "roll_natural_period_s": setup.roll_period_s},
          "truth_linear": {"kg_m": float(tr.vessel.loading.cog[2]), "gm_t_m": float(tr.hydrostatics.gm_t_m),
                           "roll_natural_period_s": 2 * math.pi / natural_frequency(tr, setup.truth_ds, i)}}
-    e, p = setup.case.effect, setup.case.parameters
-    if e == "viscous_roll_damping":
-        wn = natural_frequency(tr, setup.truth_ds, i)
-        bcr = critical_damping(tr, setup.truth_ds, i)
-        b2 = float(p["roll_quadratic_N_m_s2_rad2"])
-        d["equivalent_extra_damping_ratio_at_decay_amplitude"] = {
-            f"{t.initial_roll_deg:g}": 8 / (3 * math.pi) * wn * math.radians(t.initial_roll_deg) * b2 / bcr
-            for t in trials if t.kind == "decay"}
-        d["roll_critical_damping_N_m_s_rad"] = bcr
-    elif e == "nonlinear_restoring":
-        heels = np.arange(0.0, 12.1, 3.0)
-        _, gz, _, _ = tr.hydrostatic_model.gz_curve(heels)
-        d["gz_curve"] = {"heel_deg": heels.tolist(), "gz_truth_m": [float(g) for g in gz],
-                         "gz_linear_twin_m": [float(tw.hydrostatics.gm_t_m * math.sin(math.radians(h)))
-                                              for h in heels]}
-    elif e == "trapped_fluid":
-        d["wells"] = [{"name": w.name, "area_m2": float(w.size[0] * w.size[1]), "opening_area_m2": w.opening_area_m2,
-                       "discharge_coefficient": w.discharge_coefficient} for w in tr.vessel.wells]
-    elif e == "sensor_lever_arm":
-        n = p["point"]
-        d["point"] = {"name": n, "file_position_m": setup.twin.points[n].tolist(),
-                      "true_position_m": tr.vessel.points[n].tolist(),
-                      "distance_m": float(np.linalg.norm(tr.vessel.points[n] - setup.twin.points[n]))}
-    elif e == "roll_inertia_error":
-        d["kxx_twin_m"] = float(tw.vessel.loading.radii_of_gyration[0])
-        d["kxx_truth_m"] = float(tr.vessel.loading.radii_of_gyration[0])
+    facts = _conceal(setup.case.effect).facts
+    if facts is not None:
+        d.update(facts(tw, tr, setup.truth_ds, setup.case.parameters,
+                       [t.initial_roll_deg for t in trials if t.kind == "decay"]))
     return d
 
 

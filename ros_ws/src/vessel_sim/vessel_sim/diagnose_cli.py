@@ -141,7 +141,7 @@ def _run(a, say) -> int:
     if not trials:
         raise DiagnoseInputError("no trial the twin can be compared with: " + "; ".join(pnotes[:5]))
     say(f"{len(trials)} trials read ({time.perf_counter() - t0:.1f} s): {', '.join(t.name for t in trials)}")
-    effects = tuple(EFFECT_IDS[:-1])
+    effects = tuple(e for e in EFFECT_IDS if e != "none")
     if a.effects:
         effects = tuple(e.strip() for e in a.effects.split(",") if e.strip())
         bad = [e for e in effects if e not in EFFECT_IDS]
