@@ -84,7 +84,7 @@ import json, sys, yaml
 from vtwin.diagnosis import diagnose as D
 from vtwin.diagnosis.effects import EFFECT_IDS, LIBRARY, apply_effect, separating_test
 from vtwin.hydro.vessel import load_vessel
-from vessel_sim.campaign import Case
+from vtwin.diagnosis.campaign import Case
 
 doc = yaml.safe_load(load_vessel("wtiv").text)
 new = apply_effect(doc, "roll_linear_damping", {"roll_linear_fraction_change": 0.01})
@@ -117,7 +117,7 @@ def test_worked_example_a_new_effect_is_one_file(tmp_path):
     shutil.copytree(CORE / "vtwin", src / "vtwin", ignore=shutil.ignore_patterns("__pycache__", "data"))
     (src / "vtwin" / "data").symlink_to(CORE / "vtwin" / "data")
     shutil.copy(EXAMPLE, src / "vtwin/diagnosis/effects" / EXAMPLE.name)
-    env_path = [str(src), str(ROOT / "ros_ws/src/vessel_sim")]
+    env_path = [str(src)]
     res = subprocess.run([sys.executable, "-c", WORKED], capture_output=True, text=True,
                          env={**__import__("os").environ, "PYTHONPATH": ":".join(env_path)})
     assert res.returncode == 0, res.stderr[-3000:]
