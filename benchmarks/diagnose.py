@@ -7,11 +7,11 @@ white-noise test and irregular seas at three Hs.  Generated once into a temporar
 Timed, in the same process:
   1. the diagnosis (``vtwin.diagnosis.diagnose.diagnose``: locate, all hypotheses, cross-validation, fits,
      before/after) on the trials already in memory;
-  2. reading the recordings (``vessel_sim.recording.read_recording``) and preparing them;
+  2. reading the recordings (``vtwin_recording.recording.read_recording``) and preparing them;
   3. the baseline: one replay of the twin on every trial (``vtwin.diagnosis.locate.replay_twin``), the least any
      sample-by-sample comparison must do.  Reported as the ratio diagnosis / baseline.
 The report.json, plots and .rrd of the CLI are not included (the .rrd of 3 h trials alone is
-~0.5 GB; ``vessel_sim.diagnose_rrd`` measured ~5 s for 3 h x 40 channels x 3 series).
+~0.5 GB; ``vtwin_viewer.diagnose_rrd`` measured ~5 s for 3 h x 40 channels x 3 series).
 
 Usage: python benchmarks/diagnose.py [--hours H] [--save]   (--save writes results/diagnose.json/.txt)
 """
@@ -33,8 +33,8 @@ from vtwin.diagnosis.locate import replay_twin, trial_from_recording
 from vtwin.hydro.model import build_model, load_database
 from vtwin.hydro.vessel import load_vessel
 
-from vessel_sim.campaign import CAMPAIGNS, default_cases, generate_case
-from vessel_sim.recording import read_recording
+from vtwin_recording.campaign import CAMPAIGNS, default_cases, generate_case
+from vtwin_recording.recording import read_recording
 
 from _machine import machine  # noqa: E402 -- benchmarks/ is the script's directory
 

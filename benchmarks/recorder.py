@@ -1,4 +1,4 @@
-"""Benchmark of the bag recorder (issue 4): write rate of vessel_sim.bag.BagWriter against the raw MCAP writer.
+"""Benchmark of the bag recorder (issue 4): write rate of vtwin_recording.bag.BagWriter against the raw MCAP writer.
 
 1. Write rate, in one process on the same messages: 200,000 sensor_msgs/Imu CDR messages (332 bytes, six
    IMU topics interleaved as the simulator publishes them, 20 Hz stamps) written by
@@ -35,9 +35,9 @@ from pathlib import Path
 import numpy as np
 from mcap.writer import CompressionType, Writer
 from rosbags.rosbag2 import Reader
-from vessel_sim import bag as B
-from vessel_sim import recording as R
-from vessel_sim import topics as T
+from vtwin_recording import bag as B
+from vtwin_recording import recording as R
+from vtwin_recording import topics as T
 
 from _machine import machine  # noqa: E402 -- benchmarks/ is the script's directory
 
@@ -106,8 +106,8 @@ def size_of(path: Path) -> int:
 _CHILD = textwrap.dedent("""
     import mmap, struct, sys
     import numpy as np
-    from vessel_sim.bag import BagWriter
-    from vessel_sim.recording import _pack_stamped
+    from vtwin_recording.bag import BagWriter
+    from vtwin_recording.recording import _pack_stamped
     d, counter = sys.argv[1], sys.argv[2]
     with open(counter, "wb") as f:
         f.write(bytes(8))

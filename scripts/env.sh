@@ -28,7 +28,7 @@ fi
 export VIRTUAL_ENV="$VT_VENV"
 export PATH="$VT_VENV/bin:$PATH"
 export AMENT_PREFIX_PATH="$VT_VENV"
-export PYTHONPATH="$VT_ROOT/ros_ws/src/vtwin:$VT_ROOT/ros_ws/src/vessel_sim:$VT_ROOT/ros_ws/src/motion_monitor:$VT_ROOT/ros_ws/src/vtwin_bringup${PYTHONPATH:+:$PYTHONPATH}"
+export PYTHONPATH="$VT_ROOT/ros_ws/src/vtwin:$VT_ROOT/ros_ws/src/vtwin_recording:$VT_ROOT/ros_ws/src/vessel_sim:$VT_ROOT/ros_ws/src/motion_monitor:$VT_ROOT/ros_ws/src/vtwin_viewer:$VT_ROOT/ros_ws/src/vtwin_bringup${PYTHONPATH:+:$PYTHONPATH}"
 export ROS_HOME="${ROS_HOME:-$VT_ROOT/.ros}"
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$VT_ROOT/.ros/log}"
 # SYSTEM_DEFAULT: the Fast DDS profile below is the whole network configuration. LOCALHOST makes

@@ -20,13 +20,13 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-for sub in ("ros_ws/src/vtwin", "ros_ws/src/vessel_sim"):
+for sub in ("ros_ws/src/vtwin", "ros_ws/src/vtwin_recording"):
     if str(ROOT / sub) not in sys.path:
         sys.path.insert(0, str(ROOT / sub))
 
 from vtwin.base.errors import VtwinError  # noqa: E402
 
-from vessel_sim.campaign import default_cases, generate_campaign  # noqa: E402
+from vtwin_recording.campaign import default_cases, generate_campaign  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -10,7 +10,8 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-for sub in ("ros_ws/src/vtwin", "ros_ws/src/vessel_sim", "ros_ws/src/motion_monitor", "ros_ws/src/vtwin_bringup"):
+for sub in ("ros_ws/src/vtwin", "ros_ws/src/vtwin_recording", "ros_ws/src/vessel_sim", "ros_ws/src/motion_monitor",
+            "ros_ws/src/vtwin_viewer", "ros_ws/src/vtwin_bringup"):
     if str(ROOT / sub) not in sys.path:
         sys.path.insert(0, str(ROOT / sub))
 

@@ -28,7 +28,8 @@ def ros_env(tmp_path: Path, *, domain_id: int | None = None) -> dict:
     env["ROS_HOME"] = str(tmp_path / "roshome")
     env["PYTHONUNBUFFERED"] = "1"
     env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"  # node logs reach the log file at once
-    env["PYTHONPATH"] = os.pathsep.join(str(ROOT / "ros_ws/src" / p) for p in ("vtwin", "vessel_sim", "motion_monitor")) \
+    env["PYTHONPATH"] = os.pathsep.join(str(ROOT / "ros_ws/src" / p) for p in ("vtwin", "vtwin_recording", "vessel_sim", "motion_monitor",
+                                                                              "vtwin_viewer", "vtwin_bringup")) \
         + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     return env
 

@@ -1,4 +1,4 @@
-"""Crash-safe rosbag2/MCAP bag writer, checks and repair (vessel_sim.bag).
+"""Crash-safe rosbag2/MCAP bag writer, checks and repair (vtwin_recording.bag).
 
 Read back with two independent readers: ``rosbags`` (rosbag2 directories) and ``mcap`` + ``mcap_ros2``
 (decoding through the message definitions stored in the files). Kill safety is tested with a real
@@ -24,9 +24,9 @@ import yaml
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
-from vessel_sim import bag as B
-from vessel_sim import recording as R
-from vessel_sim import topics as T
+from vtwin_recording import bag as B
+from vtwin_recording import recording as R
+from vtwin_recording import topics as T
 from vtwin.base.errors import RecordingError
 
 with warnings.catch_warnings():  # mcap_ros2 0.6 warns about its own deprecated ROS 1 import
@@ -271,8 +271,8 @@ def test_split_by_duration(tmp_path):
 
 _CHILD = textwrap.dedent("""
     import mmap, struct, sys
-    from vessel_sim.bag import BagWriter
-    from vessel_sim.recording import _pack_string
+    from vtwin_recording.bag import BagWriter
+    from vtwin_recording.recording import _pack_string
     d, side, counter = sys.argv[1], sys.argv[2], sys.argv[3]
     chunk = int(sys.argv[4]) if len(sys.argv) > 4 else 16384
     with open(counter, "wb") as f:

@@ -1,4 +1,4 @@
-"""Concealed-effect campaigns (vessel_sim.campaign): recordings, truth files, and that each effect is there.
+"""Concealed-effect campaigns (vtwin_recording.campaign): recordings, truth files, and that each effect is there.
 
 Every case is generated once in quick mode (60 s wave trials, 5-period decays, 20 Hz) into a
 temporary directory and read back; the effect tests compare the recordings with runs of the twin.
@@ -13,8 +13,8 @@ import warnings
 import numpy as np
 import pytest
 import yaml
-from vessel_sim import topics as T
-from vessel_sim.campaign import (
+from vtwin_recording import topics as T
+from vtwin_recording.campaign import (
     EFFECTS,
     PROBE,
     TRUTH_SUFFIX,
@@ -27,7 +27,7 @@ from vessel_sim.campaign import (
     truth_database,
     truth_setup,
 )
-from vessel_sim.recording import read_recording
+from vtwin_recording.recording import read_recording
 from vtwin.signals.decay import analyse_decay
 from vtwin.hydro.model import build_model
 from vtwin.dynamics.timedomain import point_kinematics

@@ -13,7 +13,7 @@ def _json(capsys, argv):
 
 
 def test_simulate_json_and_recording(capsys, tmp_path):
-    from vessel_sim.recording import read_recording
+    from vtwin_recording.recording import read_recording
 
     out = tmp_path / "run"
     nc = tmp_path / "run.nc"

@@ -1,5 +1,5 @@
 """vtwin diagnose: the building blocks (effects, vessel-file blocks, input checks) and the proof on
-concealed-effect campaigns (vessel_sim.campaign): for each case the right effect is ranked first, its
+concealed-effect campaigns (vtwin_recording.campaign): for each case the right effect is ranked first, its
 parameters are recovered, the fit improves on held-out trials, and the control finds nothing.
 
 The campaigns are generated here from the case definitions (wave trials shortened to 900 s to keep the
@@ -146,8 +146,8 @@ def test_model_scale_trial_is_froude_scaled_to_full_scale():
 # ----------------------------------------------------------------------------- concealed-effect campaigns
 pytest.importorskip("rosbags")
 
-from vessel_sim.campaign import CAMPAIGNS, default_cases, generate_case  # noqa: E402
-from vessel_sim.diagnose_cli import main as diagnose_main  # noqa: E402
+from vtwin_recording.campaign import CAMPAIGNS, default_cases, generate_case  # noqa: E402
+from vtwin_bringup.diagnose_cli import main as diagnose_main  # noqa: E402
 
 WAVE_S = 900.0  # wave trials in these tests (the shipped campaign records 1800 s)
 

@@ -33,7 +33,7 @@ def _diagnose(trials, doc):
 
 
 def _load(case):
-    from vessel_sim.diagnose_cli import load_trials
+    from vtwin_bringup.diagnose_cli import load_trials
 
     trials, _, carried = load_trials([case])
     return trials, yaml.safe_load((case / "vessel.yaml").read_text())

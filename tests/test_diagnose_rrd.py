@@ -1,4 +1,4 @@
-"""Diagnosis .rrd (vessel_sim.diagnose_rrd): written, read back with rr.chunk.RrdReader, checked."""
+"""Diagnosis .rrd (vtwin_viewer.diagnose_rrd): written, read back with rr.chunk.RrdReader, checked."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 rr = pytest.importorskip("rerun")
-from vessel_sim import diagnose_rrd as D  # noqa: E402
+from vtwin_viewer import diagnose_rrd as D  # noqa: E402
 from vtwin.base.errors import VtwinError  # noqa: E402
 
 CHANNELS = ("P3_fwd_jacking_guide/acc_z", "roll", "P1 main crane/acc_x")

@@ -1,4 +1,4 @@
-"""``vtwin exceedance`` adapter (vessel_sim.exceedance_cli) on a small written recording."""
+"""``vtwin exceedance`` adapter (vtwin_bringup.exceedance_cli) on a small written recording."""
 
 import json
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("rosbags")
-from vessel_sim import exceedance_cli  # noqa: E402
-from vessel_sim.recording import RecordingWriter  # noqa: E402
+from vtwin_bringup import exceedance_cli  # noqa: E402
+from vtwin_recording.recording import RecordingWriter  # noqa: E402
 
 DT = 0.5
 DURATION = 3600.0  # 1 h: ~290 roll cycles, enough for the statistics, quick to write and read

@@ -45,7 +45,7 @@ def test_blocker_really_blocks():
 import ast  # noqa: E402
 import re  # noqa: E402
 
-PACKAGES = ("vtwin", "vessel_sim", "motion_monitor", "vtwin_bringup")
+PACKAGES = ("vtwin", "vtwin_recording", "vessel_sim", "motion_monitor", "vtwin_viewer", "vtwin_bringup")
 # the core's layers are its subpackages, bottom to top; at the top of the package only its __init__ (base)
 # and the command line (above every layer)
 CORE_LAYERS = ("base", "signals", "hydro", "dynamics", "ops", "diagnosis", "pages", "cli")
@@ -152,10 +152,10 @@ def test_the_layer_check_sees_function_local_imports():
     # the check must be able to fail: the upward, function-local import this issue found
     # (limits -> validation_ops) and a core module importing an adapter
     edges = {"vtwin.ops.limits": {"vtwin.pages.validation_ops": 128},
-             "vtwin.cli": {"vessel_sim.twin_recording": 366},
+             "vtwin.cli": {"vtwin_recording.twin_recording": 366},
              "vtwin.hydro.mesh": {"vtwin.stray": 3}}
     bad = layer_violations(edges)
-    assert len(bad) == 3 and "layer pages is above ops" in bad[0] and "package vessel_sim" in bad[1], bad
+    assert len(bad) == 3 and "layer pages is above ops" in bad[0] and "package vtwin_recording" in bad[1], bad
     assert "vtwin.stray is in no layer" in bad[2]
     # and import_edges reads the function-local imports of the tree (vtwin.cli's are all inside functions)
     assert "vtwin.dynamics.seakeeping" in import_edges()["vtwin.cli"]

@@ -1,4 +1,4 @@
-"""vtwin.diagnosis.locate on quick concealed-effect campaigns (vessel_sim.campaign): control, GM error, time offset."""
+"""vtwin.diagnosis.locate on quick concealed-effect campaigns (vtwin_recording.campaign): control, GM error, time offset."""
 
 import json
 import math
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("rosbags")
-from vessel_sim.campaign import default_cases, generate_case  # noqa: E402
-from vessel_sim.recording import read_recording  # noqa: E402
+from vtwin_recording.campaign import default_cases, generate_case  # noqa: E402
+from vtwin_recording.recording import read_recording  # noqa: E402
 
 from vtwin.diagnosis.locate import locate, trial_from_recording  # noqa: E402
 from vtwin.hydro.model import build_model, load_database  # noqa: E402

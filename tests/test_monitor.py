@@ -494,7 +494,7 @@ def test_monitor_recording_equals_live(twin_run):
 def test_monitor_recording_reads_a_real_recording(twin_run, tmp_path):
     """recording/1 bag written by the twin adapter, read back, monitored; vessel from /vessel/description."""
     pytest.importorskip("rosbags")
-    from vessel_sim.recording import RecordingWriter, read_recording
+    from vtwin_recording.recording import RecordingWriter, read_recording
     from vtwin.dynamics.timedomain import point_kinematics
 
     m, res = twin_run

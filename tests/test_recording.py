@@ -1,4 +1,4 @@
-"""recording/1 rosbag2 recordings: writer, reader, CDR packing, schema errors (vessel_sim.recording)."""
+"""recording/1 rosbag2 recordings: writer, reader, CDR packing, schema errors (vtwin_recording.recording)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 import yaml
 from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import StoragePlugin
-from vessel_sim import recording as R
-from vessel_sim import topics as T
+from vtwin_recording import recording as R
+from vtwin_recording import topics as T
 from vtwin.base.errors import RecordingError
 
 with warnings.catch_warnings():  # mcap_ros2 0.6 warns about its own deprecated ROS 1 import

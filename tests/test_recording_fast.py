@@ -1,4 +1,4 @@
-"""The compiled per-topic MCAP path (vessel_sim.mcap_fast) reads exactly what iterating rosbags reads.
+"""The compiled per-topic MCAP path (vtwin_recording.mcap_fast) reads exactly what iterating rosbags reads.
 
 Each recording is read twice, once through the fast path and once with it switched off (the rosbags
 message iterator, the reader's only path before), and every field of the two ``Recording`` objects
@@ -16,9 +16,9 @@ import warnings
 import numpy as np
 import pytest
 from test_recording import FS, POINTS, PROBES, TRIAL, VESSEL, _pose_msg, _raw_bag, _signals, _string, _write
-from vessel_sim import mcap_fast
-from vessel_sim import recording as R
-from vessel_sim import topics as T
+from vtwin_recording import mcap_fast
+from vtwin_recording import recording as R
+from vtwin_recording import topics as T
 
 
 def _same(x, y) -> bool:
@@ -138,7 +138,7 @@ def test_a_damaged_chunk_is_an_error_on_both_paths(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
 def test_the_recorder_nodes_own_writer(tmp_path, monkeypatch, compression):
-    """vessel_sim.bag.BagWriter (what the recorder node writes: its own chunking, message indexes and
+    """vtwin_recording.bag.BagWriter (what the recorder node writes: its own chunking, message indexes and
     summary, a topic appearing mid-recording), each chunk compression it offers."""
     from test_bag import _write_schema_bag
 

@@ -97,7 +97,7 @@ def test_samples_take_and_concat_keep_relative(wtiv):
 def test_live_twin_to_recording_and_monitor(wtiv, tmp_path):
     """LiveTwin samples -> RecordingWriter (as the simulator node and the recorder write them) ->
     read_recording -> monitor_recording: the deck_wetness criteria get air_gap data."""
-    from vessel_sim.recording import RecordingWriter, read_recording
+    from vtwin_recording.recording import RecordingWriter, read_recording
     from vtwin.ops.criteria import load_criteria
     from vtwin.ops.monitor import MonitorConfig, monitor_recording
 
@@ -123,7 +123,7 @@ def test_live_twin_to_recording_and_monitor(wtiv, tmp_path):
     assert all(r.level not in ("NO_DATA", "STALE") for r in got.values()), {k: r.level for k, r in got.items()}
     # the .rrd of the recording carries them as scalars under /relative_elevation/<point>
     import rerun as rr
-    from vessel_sim import viewer as V
+    from vtwin_viewer import viewer as V
 
     res = V.to_rerun(path, tmp_path / "live.rrd", max_rate_hz=20.0, monitor=False)
     assert sorted(res.watch_points) == sorted(WTIV_WATCH)

@@ -162,7 +162,7 @@ def test_recorder_bag_read_back_with_rosbags(env, tmp_path):
     # the description is the first message of the recording (the recorder holds data back until it came)
     assert order[0] == "/vessel/description", order[:5]
     assert min(min(t) for t in stamps.values()) == stamps["/vessel/description"][0]
-    from vessel_sim.recording import read_recording
+    from vtwin_recording.recording import read_recording
 
     rec = read_recording(bag)
     assert rec.pose[0].shape == (n,) and np.allclose(np.diff(rec.pose[0]), 1 / RATE_HZ, atol=1e-6)
@@ -177,8 +177,8 @@ def test_recorder_bag_read_back_with_rosbags(env, tmp_path):
 
 def test_recorder_survives_sigkill(env, tmp_path):
     """kill -9 of the recorder mid-run leaves a bag that opens and holds the data up to the last chunk."""
-    from vessel_sim.bag import repair
-    from vessel_sim.recording import read_recording
+    from vtwin_recording.bag import repair
+    from vtwin_recording.recording import read_recording
 
     bag = tmp_path / "killed"
     rec = NodeProcess("vessel_sim.recorder_node", {"output": str(bag), "use_sim_time": True,
@@ -215,7 +215,7 @@ def test_monitor_holds_samples_that_arrive_before_the_description(env):
     import rclpy
     from motion_monitor.monitor_node import MotionMonitorNode
     from std_msgs.msg import String
-    from vessel_sim.recording import encode_samples
+    from vtwin_recording.recording import encode_samples
     from vtwin.hydro.vessel import load_vessel
 
     v = load_vessel("wtiv")
@@ -251,7 +251,7 @@ def rec_live_name(rec) -> str:
 def test_replay_equals_live(env, tmp_path):
     """The monitor computes the same window statistics from a replay as it did live."""
     from rosbags.rosbag2 import Reader
-    from vessel_sim.recording import typestore
+    from vtwin_recording.recording import typestore
 
     bag = tmp_path / "live"
     _run_recorded(env, tmp_path, bag, duration_s=40.0, rtf=10.0, monitor=True, window_s=20.0)
@@ -325,7 +325,7 @@ def test_replay_equals_live(env, tmp_path):
     from vtwin.ops.criteria import load_criteria
     from vtwin.ops.monitor import MonitorConfig, monitor_recording
     from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
-    from vessel_sim.recording import read_recording
+    from vtwin_recording.recording import read_recording
 
     node_docs = {}
     with Reader(bag2) as r:
@@ -477,7 +477,7 @@ def test_vtwin_up_stops_cleanly_on_ctrl_c(env, tmp_path):
     """Live `vtwin up` (no duration) stopped by SIGINT: every node exits 0 and the bag is closed complete."""
     import os
 
-    from vessel_sim.bag import check_bag
+    from vtwin_recording.bag import check_bag
 
     p = subprocess.Popen([str(ROOT / "vtwin"), "up", "--real-time-factor", "5", "--window-s", "30", "--record", "live",
                           "--bags-dir", str(tmp_path), "--no-rrd", "--json"], env=env, stdout=subprocess.PIPE,

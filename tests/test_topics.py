@@ -1,10 +1,10 @@
-"""The recording/1 topic schema is one table (vessel_sim.topics.SCHEMA) that every adapter reads (issue 15)."""
+"""The recording/1 topic schema is one table (vtwin_recording.topics.SCHEMA) that every adapter reads (issue 15)."""
 
 import ast
 from pathlib import Path
 
 import pytest
-from vessel_sim import topics as T
+from vtwin_recording import topics as T
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -25,7 +25,7 @@ def test_every_entry_is_recognised_from_its_name(entry):
 
 
 def test_the_reader_and_the_nodes_take_types_and_durability_from_the_schema():
-    from vessel_sim.recording import _expected_type
+    from vtwin_recording.recording import _expected_type
 
     for e in T.SCHEMA:
         topic = e.topic("a" if e.named else None)
@@ -45,7 +45,7 @@ def test_the_reader_and_the_nodes_take_types_and_durability_from_the_schema():
 def test_no_topic_name_is_typed_outside_the_schema():
     # a topic name as a string constant anywhere in the adapters (not in a docstring or a sentence)
     found = []
-    for pkg in ("vessel_sim", "motion_monitor", "vtwin_bringup"):
+    for pkg in ("vtwin_recording", "vessel_sim", "motion_monitor", "vtwin_viewer", "vtwin_bringup"):
         for f in (ROOT / "ros_ws/src" / pkg / pkg).glob("*.py"):
             if f.name == "topics.py":
                 continue
@@ -61,7 +61,7 @@ def test_worked_example_a_new_topic_is_one_entry(monkeypatch):
     # the recorder's filter and the monitor's discovery (classify) know it with nothing else changed
     import re
 
-    from vessel_sim.recording import _expected_type
+    from vtwin_recording.recording import _expected_type
 
     wind = T.Topic("wind", "/vessel/points/{name}/wind", "geometry_msgs/msg/PointStamped",
                    what="apparent wind at a named point")

@@ -82,7 +82,7 @@ def test_time_domain_response_equals_its_own_frequency_domain_solution():
 @pytest.mark.slow
 def test_a_truthgen_recording_reads_back_with_the_stated_conventions(tmp_path):
     from truthgen.campaign import CampaignSpec, make_campaign
-    from vessel_sim.recording import read_recording
+    from vtwin_recording.recording import read_recording
 
     truth = make_campaign(CampaignSpec(hull="box100", effect="none", rate_hz=20.0, wave_duration_s=300.0,
                                        hs_m=(2.0,), decay_heels_deg=(5.0,), decay_s=120.0), tmp_path / "c")

@@ -1,4 +1,4 @@
-"""Rerun viewer (vessel_sim.viewer): recording -> .rrd read back with rr.chunk.RrdReader; the viewer node.
+"""Rerun viewer (vtwin_viewer.viewer): recording -> .rrd read back with rr.chunk.RrdReader; the viewer node.
 
 Two recordings: a dense one written by ``RecordingWriter`` (50 Hz, no monitor output: tests the
 downsampling and the 3D/motion/acceleration entities) and one written independently with the
@@ -23,9 +23,9 @@ import rerun as rr
 from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import StoragePlugin
 from scipy.spatial.transform import Rotation
-from vessel_sim import recording as R
-from vessel_sim import topics as T
-from vessel_sim import viewer as V
+from vtwin_recording import recording as R
+from vtwin_recording import topics as T
+from vtwin_viewer import viewer as V
 from vtwin.hydro.hull import hull_mesh
 from vtwin.hydro.vessel import load_vessel
 
@@ -348,7 +348,7 @@ NODE_SCRIPT = textwrap.dedent("""
     from sensor_msgs.msg import Imu
     from std_msgs.msg import String
     from vessel_sim.ros_common import DATA, LATCHED
-    from vessel_sim.viewer_node import ViewerNode
+    from vtwin_viewer.viewer_node import ViewerNode
     from rclpy.parameter import Parameter
     from vtwin.hydro.vessel import load_vessel
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from test_viewer import write_monitor_recording
-from vessel_sim import viewer as V
+from vtwin_viewer import viewer as V
 
 WIDTH, HEIGHT = 1600, 1000
 LOAD_TIMEOUT_S = 90.0  # measured: the panels show data after about 20-25 s of wall time on 2 cores

@@ -16,6 +16,7 @@
   <!-- the physics core: a plain Python package in ros_ws/src/vtwin -->
   <exec_depend>vtwin</exec_depend>
   <!-- topic names, recording codec and rclpy plumbing shared with the simulator -->
+  <exec_depend>vtwin_recording</exec_depend>
   <exec_depend>vessel_sim</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

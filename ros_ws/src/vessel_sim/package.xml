@@ -3,7 +3,7 @@
 <package format="3">
   <name>vessel_sim</name>
   <version>0.1.0</version>
-  <description>Simulation node of the vessel motion digital twin: publishes hull motions and point IMUs (recording/1 topic schema)</description>
+  <description>Nodes of the vessel motion digital twin: the simulator (hull motions and point IMUs), the recorder and replay</description>
   <maintainer email="twin@example.com">vessel twin team</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,6 +15,8 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <!-- the physics core: a plain Python package in ros_ws/src/vtwin -->
   <exec_depend>vtwin</exec_depend>
+  <!-- the recording/1 format: topic schema, codec, rosbag2 files -->
+  <exec_depend>vtwin_recording</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

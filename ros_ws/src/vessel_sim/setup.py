@@ -17,12 +17,11 @@ setup(
     zip_safe=True,
     maintainer="vessel twin team",
     maintainer_email="twin@example.com",
-    description="Simulation node of the vessel motion digital twin: publishes hull motions and point IMUs (recording/1 topic schema)",
+    description="Nodes of the vessel motion digital twin: the simulator (hull motions and point IMUs), the recorder and replay",
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "vessel_sim = vessel_sim.sim_node:main",
         "recorder = vessel_sim.recorder_node:main",
         "replay = vessel_sim.replay:main",
-        "viewer = vessel_sim.viewer_node:main",
     ]},
 )

@@ -8,8 +8,10 @@
   <license>Apache-2.0</license>
 
   <exec_depend>vtwin</exec_depend>
+  <exec_depend>vtwin_recording</exec_depend>
   <exec_depend>vessel_sim</exec_depend>
   <exec_depend>motion_monitor</exec_depend>
+  <exec_depend>vtwin_viewer</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
 

@@ -33,13 +33,13 @@ from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
-from vessel_sim import topics as T
+from vtwin_recording import topics as T
 from vtwin.ops.advisor import OperabilityAdvisor, sea_state_source
 from vtwin.base.jsonsafe import json_safe
 from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
 from vtwin.base.sea_state import RANGES
 from vtwin.hydro.waves import trial_heading_deg
-from vessel_sim.recording import decode_stamped, rpy_from_quaternion
+from vtwin_recording.recording import decode_stamped, rpy_from_quaternion
 from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, run, steady_clock, text_param
 
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR,

@@ -1,6 +1,5 @@
-"""ROS 2 adapter of the simulation node (rclpy lives here, never in ``vtwin``).
+"""The ROS 2 nodes of the twin: simulator, recorder and replay, and their rclpy plumbing (``ros_common``).
 
-The node itself arrives with the ROS 2 node-suite issue; this package already
-holds the topic schema constants and the loopback-only Fast DDS profile so
-every later adapter shares them.
+rclpy lives here and in ``motion_monitor`` and ``vtwin_viewer``, never in ``vtwin`` or ``vtwin_recording``.
+``config/`` holds the loopback-only Fast DDS profile and the nodes' default parameters.
 """

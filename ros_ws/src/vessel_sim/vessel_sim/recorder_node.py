@@ -1,12 +1,12 @@
 """``vtwin_recorder`` node: writes the ``recording/1`` topics to a rosbag2 MCAP directory.
 
-A lifecycle node (it owns a file): ``on_configure`` opens the :class:`vessel_sim.bag.BagWriter`,
+A lifecycle node (it owns a file): ``on_configure`` opens the :class:`vtwin_recording.bag.BagWriter`,
 ``on_activate`` subscribes, ``on_deactivate`` unsubscribes, ``on_cleanup``/``on_shutdown`` close the
 bag. Started alone it configures and activates itself. Topics are found by polling the graph
 (``topics`` regular expressions, by default the whole schema) and recorded raw: the CDR bytes as they
 arrived, log time = the node clock at reception (simulation time under ``use_sim_time``), as
 ``ros2 bag record`` does. The bag is chunked, compressed and split by size or duration; a crash or
-SIGKILL loses at most the chunk being filled (``vessel_sim.bag``).
+SIGKILL loses at most the chunk being filled (``vtwin_recording.bag``).
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from pathlib import Path
 
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
-from . import topics as T
-from .ros_common import (DATA, LATCHED, LATCHED_TOPICS, READY, float_param, int_param, msg_class, run, steady_clock,
+from vtwin_recording import topics as T
+from vessel_sim.ros_common import (DATA, LATCHED, LATCHED_TOPICS, READY, float_param, int_param, msg_class, run, steady_clock,
                          text_param)
 
 SCHEMA_TOPICS = tuple(t.regex for t in T.SCHEMA)  # every topic of recording/1, the monitor's outputs too
@@ -55,7 +55,7 @@ class RecorderNode(LifecycleNode):
 
     # ------------------------------------------------------------------ lifecycle
     def on_configure(self, state) -> TransitionCallbackReturn:
-        from .bag import BagWriter
+        from vtwin_recording.bag import BagWriter
 
         gp = self.get_parameter
         mb = float(gp("max_file_size_mb").value)

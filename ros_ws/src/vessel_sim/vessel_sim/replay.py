@@ -17,9 +17,9 @@ import time
 import rclpy
 from rclpy.node import Node
 
-from . import topics as T
-from .recording import pack_clock, open_reader
-from .ros_common import DATA, LATCHED, LATCHED_TOPICS, msg_class, run
+from vtwin_recording import topics as T
+from vtwin_recording.recording import pack_clock, open_reader
+from vessel_sim.ros_common import DATA, LATCHED, LATCHED_TOPICS, msg_class, run
 
 _NS = 1_000_000_000
 

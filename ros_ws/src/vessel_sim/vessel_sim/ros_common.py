@@ -12,7 +12,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from . import topics as T
+from vtwin_recording import topics as T
 
 LOG = logging.getLogger(__name__)
 
@@ -25,7 +25,7 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Relia
 DATA = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000, reliability=ReliabilityPolicy.RELIABLE,
                   durability=DurabilityPolicy.VOLATILE)
 
-LATCHED_TOPICS = T.LATCHED_TOPICS  # the schema's (vessel_sim.topics)
+LATCHED_TOPICS = T.LATCHED_TOPICS  # the schema's (vtwin_recording.topics)
 READY = "ready:"  # a node logs a line starting with this once its subscriptions exist (vtwin_bringup.launcher)
 
 

@@ -7,7 +7,7 @@ use_sim_clock (publish /clock and stamp in simulation time from 0 s; False: wall
 Sea state, heading and real-time factor may be changed while it runs (``ros2 param set``); the
 new waves start from the last published sample (:class:`vtwin.dynamics.live.LiveTwin`).
 
-The node is an adapter: messages are packed by :func:`vessel_sim.recording.encode_samples` (the same
+The node is an adapter: messages are packed by :func:`vtwin_recording.recording.encode_samples` (the same
 bytes a recording holds) and published raw.
 """
 
@@ -23,9 +23,9 @@ from rclpy.node import Node
 from vtwin.dynamics.live import LiveTwin
 from vtwin.base.sea_state import RANGES, SeaStateSetting
 
-from . import topics as T
-from .recording import encode_samples, string_message, trial_json
-from .ros_common import DATA, LATCHED, READY, float_param, int_param, msg_class, run, steady_clock, text_param
+from vtwin_recording import topics as T
+from vtwin_recording.recording import encode_samples, string_message, trial_json
+from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, int_param, msg_class, run, steady_clock, text_param
 
 SEA_PARAMS = ("kind", *RANGES)  # the sea-state parameters: kind, then every ranged value of SeaStateSetting
 _NS = 1_000_000_000

@@ -708,7 +708,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None, *, recording_sink=None) -> int:
     """The core's commands.  ``recording_sink``: the adapter's recording writer for ``simulate --out``
-    (``vessel_sim.twin_recording.recording_sink``), given by the command line at the top
+    (``vtwin_recording.twin_recording.recording_sink``), given by the command line at the top
     (:mod:`vtwin_bringup.cli`): the core imports no adapter package."""
     args = build_parser().parse_args(argv)
     args.recording_sink = recording_sink

@@ -29,7 +29,7 @@ def _to_rerun(argv) -> int:
     p.add_argument("-o", "--out", required=True, help="output .rrd file")
     p.add_argument("--max-rate-hz", type=float, default=20.0, help="downsample denser recordings to this rate")
     a = p.parse_args(argv)
-    from vessel_sim.viewer import to_rerun
+    from vtwin_viewer.viewer import to_rerun
 
     info = to_rerun(a.recording, a.out, max_rate_hz=a.max_rate_hz)
     print(f"wrote {a.out}" + (f" ({info})" if info else ""))
@@ -46,7 +46,7 @@ def _bag(argv) -> int:
     r.add_argument("recording")
     a = p.parse_args(argv)
     if a.what == "info":
-        from vessel_sim.recording import recording_info
+        from vtwin_recording.recording import recording_info
 
         info = recording_info(a.recording)
         if a.json:
@@ -56,7 +56,7 @@ def _bag(argv) -> int:
             for t, d in info["topics"].items():
                 print(f"  {t:48s} {d['type']:36s} {d['count']}")
         return 0
-    from vessel_sim.bag import repair
+    from vtwin_recording.bag import repair
 
     print(repair(a.recording))
     return 0
@@ -105,7 +105,7 @@ def _monitor_offline(argv) -> int:
     from vtwin.hydro.vessel import vessel_from_text
     from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
 
-    from vessel_sim.recording import read_recording
+    from vtwin_recording.recording import read_recording
 
     rec = read_recording(a.recording)
     crit = load_criteria(a.criteria)
@@ -138,7 +138,7 @@ def _monitor_offline(argv) -> int:
 
 def _recording_sink(*args, **kwargs):
     """``vtwin simulate --out``'s writer (rosbag2 MCAP), imported only when a recording is asked for."""
-    from vessel_sim.twin_recording import recording_sink
+    from vtwin_recording.twin_recording import recording_sink
 
     return recording_sink(*args, **kwargs)
 
@@ -170,15 +170,15 @@ def main(argv=None) -> int:
         if cmd == "monitor-offline":
             return _monitor_offline(rest)
         if cmd == "diagnose":
-            from vessel_sim.diagnose_cli import main as diagnose_main
+            from vtwin_bringup.diagnose_cli import main as diagnose_main
 
             return diagnose_main(rest)
         if cmd == "exceedance":
-            from vessel_sim.exceedance_cli import main as exceedance_main
+            from vtwin_bringup.exceedance_cli import main as exceedance_main
 
             return exceedance_main(rest)
         if cmd == "view":
-            from vessel_sim.viewer_node import main as view
+            from vtwin_viewer.viewer_node import main as view
 
             return view(["vtwin_view", *rest])
         node_args = ["--ros-args", *rest] if rest and rest[0] != "--ros-args" else rest

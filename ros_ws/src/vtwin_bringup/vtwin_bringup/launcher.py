@@ -28,7 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[4]  # repository root (ros_ws/src/vtwin_bringup/vtwin_bringup/...)
 
-from vessel_sim import topics as T
+from vtwin_recording import topics as T
 from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
 
 from vessel_sim.ros_common import READY  # nodes log a line starting with this once their subscriptions exist
@@ -217,7 +217,7 @@ def parser() -> argparse.ArgumentParser:
 
 def summary_from_bag(bag: Path) -> dict:
     """Last /operability and /diagnostics of a recording (for the closing summary)."""
-    from vessel_sim.recording import open_reader, unpack_string, typestore
+    from vtwin_recording.recording import open_reader, unpack_string, typestore
 
     _, reader = open_reader(bag)
     ts = typestore()
@@ -304,7 +304,7 @@ def main(argv=None) -> int:
         {"window_s": args.window_s, "criteria_file": args.criteria, "use_sim_time": sim_time})))
     consumers += 1
     if args.view:
-        children.append(Child("viewer", [py, "-m", "vessel_sim.viewer_node"] + _ros_args({"use_sim_time": sim_time})))
+        children.append(Child("viewer", [py, "-m", "vtwin_viewer.viewer_node"] + _ros_args({"use_sim_time": sim_time})))
         consumers += 1
     sim = Child("sim", [py, "-m", "vessel_sim.sim_node"] + _ros_args(
         {"vessel": args.vessel, "hs_m": args.hs_m, "tp_s": args.tp_s, "gamma": args.gamma,
@@ -357,7 +357,7 @@ def main(argv=None) -> int:
             summary = summary_from_bag(bag)
             out["summary"] = summary
             if not args.no_rrd:
-                from vessel_sim.viewer import to_rerun
+                from vtwin_viewer.viewer import to_rerun
 
                 rrd = Path(args.rrd) if args.rrd else bag.with_suffix(".rrd")
                 to_rerun(bag, rrd)

@@ -4,7 +4,7 @@ Issue 5 ("Proof on concealed-effect data") needs reproducible recordings in whic
 configuration contains one effect the twin does not, recorded through the ``recording/1`` schema
 exactly as a model-test campaign would be, with realistic sensor noise, bias and sample rate.
 This module is the generator's physics (the truth, its trials, what the instruments log);
-``vessel_sim.campaign`` writes the recordings (rosbag2) and the truth files.
+``vtwin_recording.campaign`` writes the recordings (rosbag2) and the truth files.
 
 A :class:`Case` names the twin (a reference vessel), the concealed effect and its parameters.
 The truth is built from the twin's own vessel file: its YAML is changed by the effect's recipe
@@ -206,7 +206,7 @@ class Trial:
     def message(self, sample_rate_hz: float) -> dict:
         """The public /trial JSON: what a test log says (nothing about the truth)."""
         m = {"kind": self.kind, "trial": self.name, "scale": "full", "sample_rate_hz": sample_rate_hz,
-             "duration_s": self.duration_s, "source": "vessel_sim.campaign: synthetic model-test campaign"}
+             "duration_s": self.duration_s, "source": "vtwin_recording.campaign: synthetic model-test campaign"}
         if self.kind == "decay":
             m.update(dof="roll", initial_roll_deg=self.initial_roll_deg,
                      note="t = 0 at the release from the held initial heel; calm water")

@@ -71,7 +71,7 @@ class Parameter:
 
 @dataclass(frozen=True)
 class Concealment:
-    """How a concealed-effect campaign (``vessel_sim.campaign``) puts the effect into its truth.
+    """How a concealed-effect campaign (``vtwin_recording.campaign``) puts the effect into its truth.
 
     Attributes
     ----------

@@ -30,7 +30,7 @@ sample times, channel by channel, so the comparison is sample by sample.
   significant when the recording is non-Rayleigh and the twin is not.
 
 No ROS here: a trial is a :class:`TrialData` of plain arrays; :func:`trial_from_recording` builds
-one from any object with the attributes of ``vessel_sim.recording.Recording`` (duck-typed).
+one from any object with the attributes of ``vtwin_recording.recording.Recording`` (duck-typed).
 
 Limits.  A wave trial's record starts with the vessel already moving: the twin is run over a
 warm-up (``warmup_s``) of the periodic reconstruction before the record, so its state at the
@@ -108,7 +108,7 @@ class TrialData:
 
 
 def trial_from_recording(rec, *, name: str | None = None) -> TrialData:
-    """A :class:`TrialData` from a ``vessel_sim.recording.Recording`` (or any object with its attributes).
+    """A :class:`TrialData` from a ``vtwin_recording.recording.Recording`` (or any object with its attributes).
 
     The heading is converted to going-towards (``coming_from`` + pi).
     """

@@ -853,7 +853,7 @@ class MotionMonitor:
         return int(np.count_nonzero(keep))
 
     def add_many(self, *, pose=None, twist=None, imu=None, probes=None, relative=None) -> dict:
-        """Several sources at once, in the layout of ``vessel_sim.recording.Recording``.
+        """Several sources at once, in the layout of ``vtwin_recording.recording.Recording``.
 
         Parameters
         ----------
@@ -1209,7 +1209,7 @@ def monitor_recording(recording, criteria: CriteriaSet, config: MonitorConfig | 
 
     Parameters
     ----------
-    recording : vessel_sim.recording.Recording
+    recording : vtwin_recording.recording.Recording
         Anything with ``vessel_yaml``, ``pose``, ``twist``, ``imu``, ``probes`` as ``read_recording``
         returns them (the core does not import the ROS package).
     criteria : vtwin.ops.criteria.CriteriaSet

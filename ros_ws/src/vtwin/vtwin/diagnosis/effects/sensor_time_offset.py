@@ -26,7 +26,7 @@ def _time_offset(doc, p):
 
 
 def recorded_channels_of(sensor: str) -> tuple:
-    """The recorded channels (``vessel_sim.campaign``'s delays) a sensor of the vessel file logs."""
+    """The recorded channels (``vtwin_recording.campaign``'s delays) a sensor of the vessel file logs."""
     return ("pose", "twist") if sensor == "pose" else (f"imu/{sensor}",)
 
 

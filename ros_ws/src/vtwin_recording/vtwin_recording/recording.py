@@ -1,7 +1,7 @@
 """Write and read ``recording/1`` recordings: rosbag2 directories (metadata.yaml + .mcap, CDR).
 
 The topic schema is the public contract of every recording the twin writes or reads
-(names in :mod:`vessel_sim.topics`, frames and signs in ``docs/conventions.md``):
+(names in :mod:`vtwin_recording.topics`, frames and signs in ``docs/conventions.md``):
 
 =======================================  ==============================  ============================================
 topic                                    type                            content
@@ -55,8 +55,8 @@ from rosbags.typesys import Stores, get_typestore
 from vtwin.base.errors import RecordingError
 from vtwin.hydro.waves import HEADING_CONVENTIONS
 
-from vessel_sim import topics as T
-from vessel_sim.mcap_fast import messages_by_topic
+from vtwin_recording import topics as T
+from vtwin_recording.mcap_fast import messages_by_topic
 
 __all__ = [
     "SCHEMA", "TRIAL_KINDS", "HEADING_CONVENTIONS", "RecordingWarning", "RecordingWriter", "Recording",
@@ -800,7 +800,7 @@ def recording_info(path) -> dict:
 
 
 def _expected_type(topic: str) -> str | None:
-    """The message type the schema (:data:`vessel_sim.topics.SCHEMA`) gives a recorded topic; None outside it."""
+    """The message type the schema (:data:`vtwin_recording.topics.SCHEMA`) gives a recorded topic; None outside it."""
     c = T.classify(topic)
     return c[0].msg_type if c is not None and c[0].recorded else None
 

@@ -69,7 +69,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 from vtwin.base.errors import RecordingError
 
-from vessel_sim.recording import RecordingWarning, qos_latched, typestore
+from vtwin_recording.recording import RecordingWarning, qos_latched, typestore
 
 __all__ = [
     "BagWriter", "BagStats", "FileCheck", "BagCheck", "FileRepair", "RepairReport",
@@ -77,7 +77,7 @@ __all__ = [
 ]
 
 ROS_DISTRO = "jazzy"
-LIBRARY = "vessel_sim.bag/1"
+LIBRARY = "vtwin_recording.bag/1"
 COMPRESSIONS = ("zstd", "lz4", "none")
 _MAGIC = b"\x89MCAP0\r\n"
 _U64_MAX = 2**64 - 1
@@ -1696,7 +1696,7 @@ def open_bag(directory, *, repair: bool = False) -> Reader:
     vtwin.base.errors.RecordingError
         The bag is unreadable as it is (a file ends inside a chunk, metadata.yaml missing) and ``repair`` is
         False: the message says to run ``vtwin bag repair DIR``. A bag that is readable but unindexed (killed
-        writer, or being recorded) is opened with a :class:`~vessel_sim.recording.RecordingWarning`.
+        writer, or being recorded) is opened with a :class:`~vtwin_recording.recording.RecordingWarning`.
     """
     d = Path(directory)
     chk = check_bag(d)

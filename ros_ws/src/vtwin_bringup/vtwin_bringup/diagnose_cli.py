@@ -22,7 +22,7 @@ import yaml
 
 from vtwin.base.errors import VtwinError
 
-from .recording import RecordingError, read_recording
+from vtwin_recording.recording import RecordingError, read_recording
 
 __all__ = ["main", "find_recordings", "load_trials"]
 
@@ -159,7 +159,7 @@ def _run(a, say) -> int:
     paths = write_outputs(diag, trials, a.out, twin_label=label, sindy=sindy, plots=not a.no_plots,
                           extra_notes=notes)
     if not a.no_rrd:
-        from .diagnose_rrd import write_diagnosis_rrd
+        from vtwin_viewer.diagnose_rrd import write_diagnosis_rrd
         from vtwin.diagnosis.locate import recorded_channels
 
         runs = {}

@@ -2,7 +2,7 @@
 
 No rclpy here: :class:`RerunLogger` turns samples of the ``recording/1`` topics into Rerun entities,
 :func:`to_rerun` converts a recording into an ``.rrd`` file, :func:`serve_web` serves an ``.rrd`` or a
-live stream in the Rerun web viewer on 127.0.0.1. The ROS node (:mod:`vessel_sim.viewer_node`) feeds
+live stream in the Rerun web viewer on 127.0.0.1. The ROS node (:mod:`vtwin_viewer.viewer_node`) feeds
 the same logger from subscriptions.
 
 Entity tree (all SI unless the name says otherwise)::
@@ -26,7 +26,7 @@ Entity tree (all SI unless the name says otherwise)::
     /info                                  static TextDocument: vessel and trial
 
 Time: one timeline, ``sim_time`` (a duration, s), = header stamp minus the recording's
-``start_time_ns`` (0 for simulation-time stamps), the convention of :func:`vessel_sim.recording.read_recording`.
+``start_time_ns`` (0 for simulation-time stamps), the convention of :func:`vtwin_recording.recording.read_recording`.
 Fixed things (hull, markers, grids, series names) are logged static.
 """
 
@@ -52,7 +52,7 @@ import rerun.blueprint as rrb
 from vtwin.base.errors import VtwinError
 from vtwin.hydro.vessel import vessel_from_text
 
-from vessel_sim import topics as T
+from vtwin_recording import topics as T
 
 __all__ = ["TIMELINE", "ViewerError", "RerunLogger", "blueprint", "downsample_stride",
            "ToRerunResult", "to_rerun", "WebViewer", "serve_web", "spawn_viewer", "polar_xy"]
@@ -298,7 +298,7 @@ class RerunLogger:
         pose6 : array (6,) or (n, 6)
             CoG displacement x, y, z (m) and roll, pitch, yaw (rad), as /vessel/pose.
         """
-        from vessel_sim.recording import quaternion_from_rpy
+        from vtwin_recording.recording import quaternion_from_rpy
 
         t = _times(t_s)
         p = np.asarray(pose6, dtype=float).reshape(len(t), 6)
@@ -545,7 +545,7 @@ class ToRerunResult:
 
 def _read_monitor_topics(path: Path, start_time_ns: int):
     """(diagnostics [(t_s, statuses)], operability [(t_s, dict)]) of a recording, decoded with rosbags."""
-    from vessel_sim.recording import open_reader, typestore
+    from vtwin_recording.recording import open_reader, typestore
 
     _, reader = open_reader(path)
     ts = typestore()
@@ -652,7 +652,7 @@ def to_rerun(recording_dir, out_rrd, *, max_rate_hz: float = 20.0, application_i
     ``vtwin.ops.monitor.monitor_recording`` (default criteria file) when that module imports; otherwise,
     or if it fails, a note in ``ToRerunResult.notes`` (and the log) says why the panels are empty.
     """
-    from vessel_sim.recording import read_recording
+    from vtwin_recording.recording import read_recording
 
     wall0 = time.perf_counter()
     path = Path(recording_dir)

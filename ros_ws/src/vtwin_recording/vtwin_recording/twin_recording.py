@@ -1,7 +1,7 @@
 """Stream a time-domain run of the twin into a ``recording/1`` rosbag2 directory.
 
 The adapter between :meth:`vtwin.dynamics.timedomain.TimeDomainTwin.simulate` (its ``sink`` chunks) and
-:class:`vessel_sim.recording.RecordingWriter`: per chunk :func:`vtwin.dynamics.live.schema_samples` gives the
+:class:`vtwin_recording.recording.RecordingWriter`: per chunk :func:`vtwin.dynamics.live.schema_samples` gives the
 point kinematics (IMU specific force and body rates at every named point), the CoG twist, the
 wave probes and the relative wave elevation at every watch point, as the live simulator node
 publishes them.
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from vtwin.dynamics.live import schema_samples, watch_point_xy
 
-from .recording import RecordingWriter
+from vtwin_recording.recording import RecordingWriter
 
 DEFAULT_PROBES = {"origin": (0.0, 0.0)}
 

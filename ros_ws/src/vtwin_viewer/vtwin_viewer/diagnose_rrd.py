@@ -8,7 +8,7 @@ Entity tree::
     /<trial>/<channel...>/after            Scalars: the twin after adding it
 
 A channel name containing ``/`` (``P3_fwd_jacking_guide/acc_z``) becomes sub-paths; every part is
-escaped with ``rr.escape_entity_path_part`` (as :mod:`vessel_sim.viewer` does), so spaces or other
+escaped with ``rr.escape_entity_path_part`` (as :mod:`vtwin_viewer.viewer` does), so spaces or other
 characters need no care. Values are logged as given (the caller's units: the CLI passes SI or the
 unit named in the channel).
 
@@ -31,7 +31,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from vessel_sim.viewer import ViewerError
+from vtwin_viewer.viewer import ViewerError
 
 __all__ = ["TIMELINE", "SERIES", "DiagnoseRrdError", "write_diagnosis_rrd", "summary_markdown", "entity_path",
            "diagnosis_blueprint"]
@@ -211,7 +211,7 @@ def write_diagnosis_rrd(path, runs: dict, *, application_id: str = "vtwin_diagno
     return out
 
 
-if __name__ == "__main__":  # timing of the 3 h case: python -m vessel_sim.diagnose_rrd [out.rrd]
+if __name__ == "__main__":  # timing of the 3 h case: python -m vtwin_viewer.diagnose_rrd [out.rrd]
     import sys
     import tempfile
 

@@ -1,8 +1,8 @@
-"""``vessel_viewer`` node: the live Rerun viewer of the twin (thin adapter over :mod:`vessel_sim.viewer`).
+"""``vessel_viewer`` node: the live Rerun viewer of the twin (thin adapter over :mod:`vtwin_viewer.viewer`).
 
 Subscribes to /vessel/description (transient local), /vessel/pose, /vessel/points/<name>/imu (the
 points of the description in force), /diagnostics and /operability, and feeds a
-:class:`vessel_sim.viewer.RerunLogger`. The Rerun stream goes, by the ``viewer`` parameter, to
+:class:`vtwin_viewer.viewer.RerunLogger`. The Rerun stream goes, by the ``viewer`` parameter, to
 
 - ``serve`` (default): the web viewer, ``rerun --serve-web`` bound to ``bind`` (127.0.0.1); the node
   logs the URL;
@@ -11,7 +11,7 @@ points of the description in force), /diagnostics and /operability, and feeds a
 - ``connect``: an already running viewer at ``connect_url`` (``rerun+http://127.0.0.1:9876/proxy``).
 
 Time: the ``sim_time`` timeline = header stamp (s) for simulation-time stamps (before 2000), else the
-stamp minus the first stamp received, as :func:`vessel_sim.recording.read_recording` does for recordings.
+stamp minus the first stamp received, as :func:`vtwin_recording.recording.read_recording` does for recordings.
 Pose and IMU samples beyond ``max_rate_hz`` per topic are skipped (the viewer does not need 50 Hz).
 """
 
@@ -29,10 +29,10 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from vtwin.base.errors import VtwinError
 
-from vessel_sim import topics as T
-from vessel_sim.recording import rpy_from_quaternion
+from vtwin_recording import topics as T
+from vtwin_recording.recording import rpy_from_quaternion
 from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, int_param, run, stamp_ns, text_param
-from vessel_sim.viewer import RerunLogger, blueprint, serve_web, spawn_viewer
+from vtwin_viewer.viewer import RerunLogger, blueprint, serve_web, spawn_viewer
 from vtwin.hydro.vessel import vessel_from_text
 
 _EPOCH_2000_NS = 946_684_800 * 1_000_000_000  # stamps before 2000-01-01 are simulation time
@@ -202,7 +202,7 @@ class ViewerNode(Node):
 
 
 def main(argv=None) -> int:
-    """``ros2 run vessel_sim viewer_node`` / ``vtwin view``: spin the viewer node until Ctrl-C."""
+    """``ros2 run vtwin_viewer viewer`` / ``vtwin view``: spin the viewer node until Ctrl-C."""
     return run(ViewerNode, argv)
 
 

@@ -4,7 +4,7 @@
 message: 40 s for a campaign of 3-hour trials at 20 Hz with 6 IMUs, 7.9 million messages).  The
 series of a recording are fixed-layout CDR messages, so this module walks each chunk's records in a
 compiled loop and copies the payloads of one topic into an ``(n, size)`` uint8 matrix, which
-:mod:`vessel_sim.recording` decodes in one array operation.
+:mod:`vtwin_recording.recording` decodes in one array operation.
 
 The result is the same as iterating ``reader.messages(connections)``: the same chunks (those of the
 summary that hold a wanted channel), the same checksum test and decompression (``rosbags``' own), the

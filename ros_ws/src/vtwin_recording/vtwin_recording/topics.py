@@ -2,7 +2,7 @@
 
 The simulator, recorder, replay, reader, monitor node and viewer all name and recognise topics through
 :data:`SCHEMA` (frames and signs: ``docs/conventions.md``; what each carries: ``docs/ros.md``).  Adding a
-topic is one :class:`Topic` entry here (plus its payload's codec in :mod:`vessel_sim.recording` when it is
+topic is one :class:`Topic` entry here (plus its payload's codec in :mod:`vtwin_recording.recording` when it is
 a new message layout).  No rclpy here.
 """
 

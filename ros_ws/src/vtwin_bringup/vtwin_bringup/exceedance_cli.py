@@ -119,7 +119,7 @@ def main(argv=None) -> int:
 def _run(a) -> int:
     from vtwin.signals.exceedance import exceedance_analysis, plot_exceedance_analysis
 
-    from .recording import read_recording
+    from vtwin_recording.recording import read_recording
 
     if not a.exposure_h > 0:
         raise ExceedanceInputError(f"--exposure-h must be > 0, got {a.exposure_h}")
