@@ -158,7 +158,7 @@ def kill_trials(k: int, tmp: Path, *, seed: int = 1) -> dict:
         t0 = time.perf_counter()
         rep = B.repair(d)
         t_rep = time.perf_counter() - t0
-        reader = Reader(d)
+        reader = Reader(rep.output or d)
         reader.open()
         stamps = [t for _, t, _ in reader.messages()]
         reader.close()
@@ -168,6 +168,8 @@ def kill_trials(k: int, tmp: Path, *, seed: int = 1) -> dict:
                      "status": [f.status for f in chk.files], "readable_as_left": chk.readable,
                      "read_as_left": as_left, "salvaged": rep.messages_salvaged, "repair_s": t_rep})
         shutil.rmtree(d)
+        if rep.output:
+            shutil.rmtree(rep.output)
     size = R._pack_stamped("bow", np.zeros(1), np.zeros(1), np.zeros((1, 37)))[1]  # the child's Imu messages
     per_chunk = -(-(1 << 20) // (31 + size))  # message records (31-byte header) that fill a 1 MiB chunk
     lost = [r["lost"] for r in rows]

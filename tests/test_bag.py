@@ -104,6 +104,13 @@ def _records(path):
     return out
 
 
+def _digests(directory):
+    """{file name: sha256} of every file of a directory (to show a command left it as it was)."""
+    import hashlib
+
+    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in sorted(Path(directory).iterdir())}
+
+
 def _snapshot(src, dst):
     """Copy a bag that is being written: the on-disk state a kill -9 would leave."""
     shutil.copytree(src, dst)
@@ -338,10 +345,13 @@ def test_sigkill_loses_at_most_the_unwritten_chunk(tmp_path):
             with open(p, "rb") as fh:
                 sum(1 for _ in make_reader(fh).iter_messages())
         assert got[DATA][:n_flushed] == _data_expected(n_flushed)
+    before = _digests(path)
     rep = B.repair(path)
+    assert _digests(path) == before  # the original is never changed
     if all(f.status == "indexed" for f in chk.files):  # then only a lagging metadata.yaml needs repair
         assert rep.metadata_rewritten == chk.needs_repair
-    got, counts = _read_rosbags(path)
+    out = Path(rep.output) if rep.output else path
+    got, counts = _read_rosbags(out)
     k = len(got[DATA])
     assert k >= n_flushed  # everything logged as flushed is there ...
     assert got[DATA] == _data_expected(k)  # ... as a gap-free prefix of what was written, bytes equal
@@ -349,13 +359,13 @@ def test_sigkill_loses_at_most_the_unwritten_chunk(tmp_path):
     # the kill lost at most the chunk being filled: 16 KiB of records (the message being written when the kill
     # came may be on disk without having been counted as accepted)
     assert accepted - 16384 // _CHILD_RECORD - 1 <= k <= accepted + 1
-    m = _meta(path)
+    m = _meta(out)
     # metadata.yaml is regenerated unless it already matched the files (kill right after a metadata write)
     assert m["custom_data"] == ({"complete": "false", "repaired": "true"} if rep.metadata_rewritten
                                 else {"complete": "false"})
     assert m["message_count"] == sum(counts.values())
-    assert B.check_bag(path).message.endswith("indexed)") and not B.check_bag(path).needs_repair
-    for p in sorted(path.glob("*.mcap")):  # every split with messages starts with the description
+    assert B.check_bag(out).message.endswith("indexed)") and not B.check_bag(out).needs_repair
+    for p in sorted(out.glob("*.mcap")):  # every split with messages starts with the description
         with open(p, "rb") as fh:
             first = next(make_reader(fh).iter_messages(log_time_order=False), None)
         assert first is None or first[1].topic == T.DESCRIPTION
@@ -401,8 +411,10 @@ def test_unclosed_bag_opens_without_repair(tmp_path):
         B.open_bag(snap).close()
     rep = B.repair(snap)
     assert [f.action for f in rep.files][-1] == "rewritten" and rep.messages_lost_estimate == 0
-    assert _read_rosbags(snap)[0][DATA] == _data_expected(on_disk)
-    assert not B.repair(snap).metadata_rewritten  # a repaired bag is complete: nothing more to do
+    assert {f.action for f in rep.files[:-1]} == {"copied"}  # closed splits, every chunk verified
+    assert _read_rosbags(rep.output)[0][DATA] == _data_expected(on_disk)
+    again = B.repair(rep.output)  # a repaired bag is complete: nothing more to do, nothing written
+    assert again.output is None and "nothing to repair" in str(again)
 
 
 @pytest.mark.parametrize("compression", ["none", "zstd"])
@@ -436,7 +448,7 @@ def test_file_cut_inside_a_chunk_needs_repair(tmp_path, compression):
         B.open_bag(snap)
     rep = B.repair(snap)
     (fr,) = rep.files
-    got, counts = _read_rosbags(snap)
+    got, counts = _read_rosbags(rep.output)
     k = len(got[DATA])
     assert got[DATA] == _data_expected(k) and counts[DATA] == k  # a gap-free prefix, bytes equal
     assert before <= k < after  # every complete chunk kept; the cut chunk partly or not at all
@@ -446,7 +458,8 @@ def test_file_cut_inside_a_chunk_needs_repair(tmp_path, compression):
         # the estimate of what was lost is within a few messages of the truth (record sizes are equal)
         assert abs(fr.messages_lost_estimate - (after - k)) <= 2
     assert fr.messages_salvaged + fr.messages_lost_estimate > 0
-    assert "salvaged" in str(rep) and not B.check_bag(snap).needs_repair
+    assert "salvaged" in str(rep) and not B.check_bag(rep.output).needs_repair
+    assert B.check_bag(snap).needs_repair and f.stat().st_size == cut  # the original as it was
 
 
 def test_time_going_backwards_is_counted_and_read(tmp_path):
@@ -471,8 +484,8 @@ def test_time_going_backwards_is_counted_and_read(tmp_path):
         _read_rosbags(snap)
     with open(snap / "bag_0.mcap", "rb") as fh:  # ... mcap does not
         assert len(list(make_reader(fh).iter_messages())) == 9
-    B.repair(snap)
-    assert _read_rosbags(snap)[1] == {"/a": 4, "/b": 5}
+    rep = B.repair(snap)
+    assert _read_rosbags(rep.output)[1] == {"/a": 4, "/b": 5}
 
 
 def test_flush_writes_the_chunk_in_progress(tmp_path):
@@ -564,9 +577,99 @@ def test_repair_of_a_rosbags_written_recording(tmp_path):
     assert rep.files[0].action == "rewritten" and rep.files[0].messages_salvaged > 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", R.RecordingWarning)
-        rec = R.read_recording(path)
+        rec = R.read_recording(rep.output)
     k = len(rec.pose[0])
     # a prefix of the samples, nothing reordered (1e-9 s: stamps are whole nanoseconds)
     np.testing.assert_allclose(rec.pose[0], t[:k], rtol=0, atol=1e-9)
     assert 0.5 * n < k < n and rec.vessel_yaml.startswith("schema: vessel/1") and rec.trial == {"kind": "live"}
     assert len(rec.imu["bow"][0]) >= k - 1 and len(rec.probes["wp"][0]) >= k - 1  # written per sample, interleaved
+
+
+# --------------------------------------------------------------------------------------------- damaged bags
+# issue 16, items 1, 4, 5: a repair never deletes or changes the original, recovers what is recoverable and
+# verifies what it kept by reading every message back
+
+
+def _closed_bag(path, n=3000, compression="zstd"):
+    w = B.BagWriter(path, chunk_size_bytes=8192, compression=compression, metadata_every_s=0)
+    w.add_topic(T.DESCRIPTION, R.STRING, latched=True)
+    w.add_topic(DATA, R.STRING)
+    w.write(T.DESCRIPTION, R._pack_string("description"), 0)
+    for t, data in _data_expected(n):
+        w.write(DATA, data, t)
+    w.close()
+    (f,) = path.glob("*.mcap")
+    return f
+
+
+def test_repair_recovers_a_bag_whose_first_bytes_are_damaged(tmp_path):
+    """The issue's probe: four 0xff bytes over the MCAP magic. It used to delete the file and report
+    "0 messages kept, about 0 lost"; every message is recoverable."""
+    f = _closed_bag(tmp_path / "rec")
+    with open(f, "r+b") as fh:
+        fh.write(b"\xff\xff\xff\xff")
+    before = _digests(f.parent)
+    chk = B.check_bag(f.parent)
+    assert chk.needs_repair and chk.files[0].status == "invalid"
+    rep = B.repair(f.parent)
+    assert _digests(f.parent) == before  # nothing deleted, nothing rewritten
+    got, counts = _read_rosbags(rep.output)
+    assert got[DATA] == _data_expected(3000) and counts[T.DESCRIPTION] == 1
+    assert rep.messages_kept == rep.verified_messages == 3001 and rep.messages_lost_estimate == 0
+    assert "damaged MCAP magic" in str(rep) and "the original is unchanged" in str(rep)
+
+
+@pytest.mark.parametrize("where", ["middle", "header"])
+def test_repair_verifies_what_it_keeps_after_flipped_bytes(tmp_path, where):
+    """200 flipped bytes in the middle of a closed bag, or one flipped byte of its header record: the
+    repair used to say "kept, 0 lost" and every reader then failed. The copy is read back message by message;
+    what was lost is counted, the rest is a verified subset of what was written."""
+    f = _closed_bag(tmp_path / "rec", compression="none")
+    data = bytearray(f.read_bytes())
+    at = len(data) // 2 if where == "middle" else 12  # inside the header record's length field
+    span = 200 if where == "middle" else 1
+    for k in range(at, at + span):
+        data[k] ^= 0xFF
+    f.write_bytes(bytes(data))
+    before = _digests(f.parent)
+    rep = B.repair(f.parent)
+    assert _digests(f.parent) == before
+    got, counts = _read_rosbags(rep.output)  # readable: every message decodes
+    want = dict(_data_expected(3000))
+    assert all(want.get(t) == d for t, d in got[DATA])  # nothing kept that was not written
+    assert rep.verified_messages == rep.messages_kept == len(got[DATA]) + counts.get(T.DESCRIPTION, 0)
+    if where == "middle":  # one or two 8 KiB chunks fail their CRC: dropped, counted, the rest kept
+        assert 3000 - 400 < len(got[DATA]) < 3000 and rep.messages_lost_estimate > 0
+        assert "failing its size/CRC check" in str(rep) or "damaged" in str(rep)
+    else:  # the header record is rewritten; the data are intact
+        assert len(got[DATA]) == 3000
+
+
+def test_repair_never_overwrites_an_existing_output_and_reads_garbage_metadata(tmp_path):
+    f = _closed_bag(tmp_path / "rec")
+    os.truncate(f, f.stat().st_size - 100)  # cut in the summary: needs repair
+    (f.parent / "metadata.yaml").write_bytes(b"\xff\xfe garbage \x00\x01")  # not even UTF-8 (was a traceback)
+    taken = tmp_path / "taken"
+    taken.mkdir()
+    (taken / "keep.txt").write_text("mine")
+    with pytest.raises(RecordingError, match="taken exists"):
+        B.repair(f.parent, taken)
+    assert (taken / "keep.txt").read_text() == "mine"
+    before = _digests(f.parent)
+    rep = B.repair(f.parent)
+    assert _digests(f.parent) == before and rep.metadata_rewritten
+    assert Path(rep.output).name == "rec.repaired" and _read_rosbags(rep.output)[1][DATA] == 3000
+    assert Path(B.repair(f.parent).output).name == "rec.repaired-2"  # a second repair: a new directory
+
+
+def test_bag_repair_cli_says_where_the_copy_is_and_exits_2_on_bad_input(tmp_path, capsys):
+    from vtwin_bringup.cli import main
+
+    f = _closed_bag(tmp_path / "rec")
+    os.truncate(f, f.stat().st_size - 100)
+    assert main(["bag", "repair", str(f.parent), "--out", str(tmp_path / "fixed")]) == 0
+    out = capsys.readouterr().out
+    assert f"repaired copy written to {tmp_path / 'fixed'}" in out and "read back" in out
+    assert main(["bag", "repair", str(f.parent), "--out", str(tmp_path / "fixed")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exists" in err[0]

@@ -197,7 +197,7 @@ def test_recorder_survives_sigkill(env, tmp_path):
         sim.stop()
         rec.stop()
     report = repair(bag)
-    r = read_recording(bag)
+    r = read_recording(report.output)
     t = r.pose[0]
     assert np.all(np.diff(t) > 0) and np.allclose(np.diff(t), 1 / RATE_HZ, atol=1e-6)  # a gap-free prefix
     published = (t_kill - t_ready) * RTF_KILL * RATE_HZ  # samples the simulator had published at the kill

@@ -42,8 +42,11 @@ def _bag(argv) -> int:
     i = sub.add_parser("info", help="topics, counts, duration (like ros2 bag info)")
     i.add_argument("recording")
     i.add_argument("--json", action="store_true")
-    r = sub.add_parser("repair", help="make a recording cut off by a crash readable again")
+    r = sub.add_parser("repair", help="write a readable, verified copy of a damaged recording (the original "
+                                      "is never changed)")
     r.add_argument("recording")
+    r.add_argument("--out", default=None, help="directory of the repaired copy (must not exist); default "
+                                               "RECORDING.repaired beside it")
     a = p.parse_args(argv)
     if a.what == "info":
         from vtwin_recording.recording import recording_info
@@ -58,7 +61,7 @@ def _bag(argv) -> int:
         return 0
     from vtwin_recording.bag import repair
 
-    print(repair(a.recording))
+    print(repair(a.recording, a.out))
     return 0
 
 

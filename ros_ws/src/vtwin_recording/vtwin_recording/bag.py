@@ -1,4 +1,4 @@
-"""Crash-safe rosbag2 (MCAP storage) writer for already-serialised CDR messages, and repair of killed bags.
+"""Crash-safe rosbag2 (MCAP storage) writer for already-serialised CDR messages, and repair of damaged bags.
 
 A bag is a directory ``<dir>/`` holding ``metadata.yaml`` (rosbag2 version 9, as ROS 2 Jazzy writes it)
 and one MCAP file per split, ``<dir>/<dir>_<i>.mcap`` (profile ``ros2``, schemas in rosbag2's ``ros2msg``
@@ -24,10 +24,10 @@ every message on disk; counts shown by ``rosbags`` come from metadata.yaml). A n
 them; a kill between two splits can leave the new split empty and not yet listed in metadata.yaml.
 If the kill lands *inside* the write of a chunk (a window of one system call), the file ends in a partial
 chunk: ``rosbags`` ("File end magic is invalid") and ``mcap`` (no footer) then refuse it, and :func:`repair`
-is needed. :func:`repair` (CLI ``vtwin bag repair DIR``) rewrites every unfinished split: it keeps every
-complete chunk (CRC-checked), also keeps the complete messages at the start of a partial chunk, writes
-message indexes, summary and footer, removes empty unfinished splits, and regenerates ``metadata.yaml``
-from the files when it lags them. An unindexed file whose log times go backwards is readable by ``mcap``
+is needed. :func:`repair` (CLI ``vtwin bag repair DIR``) never changes the bag: it writes a repaired copy
+beside it that keeps every complete chunk (CRC-checked), the complete messages at the start of a partial
+chunk and what follows damaged bytes, with message indexes, summary, footer and a ``metadata.yaml``
+generated from the files, and reads every message of the copy back before it reports success. An unindexed file whose log times go backwards is readable by ``mcap``
 but not by ``rosbags`` ("Unindexed MCAP messages are not in timestamp order") until repaired.
 :func:`check_bag` tells which case a directory is in; :func:`open_bag` checks, repairs on request, and opens.
 
@@ -41,7 +41,7 @@ to the old file first). Every split declares all schemas and channels, and start
 every topic added with ``latched=True`` (``/vessel/description``, ``/trial``), re-stamped with the log time
 of the message that opened the split (publish time kept), so that each split is self-contained.
 
-This module lives in the ROS adapter package; it needs no rclpy.
+This module is part of the format package (``vtwin_recording``); it needs no rclpy.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ __all__ = [
 ]
 
 ROS_DISTRO = "jazzy"
-LIBRARY = "vtwin_recording.bag/1"
+LIBRARY = "vessel_sim.bag/1"  # the writer named in every file's MCAP header: kept across the package split (issue 15)
 COMPRESSIONS = ("zstd", "lz4", "none")
 _MAGIC = b"\x89MCAP0\r\n"
 _U64_MAX = 2**64 - 1
@@ -1250,7 +1250,7 @@ def _load_metadata(directory: Path) -> dict | None:
         if not isinstance(info, dict) or not isinstance(info.get("relative_file_paths"), list):
             return None
         return info
-    except (OSError, yaml.YAMLError, TypeError, KeyError):
+    except (OSError, ValueError, yaml.YAMLError, TypeError, KeyError):  # ValueError: not UTF-8 text
         return None
 
 
@@ -1320,24 +1320,25 @@ def check_bag(directory) -> BagCheck:
 
 @dataclass(frozen=True)
 class FileRepair:
-    """What :func:`repair` did to one file.
+    """What :func:`repair` did with one file of the damaged bag (which it never changes).
 
     Attributes
     ----------
     status_before : str
-        :class:`FileCheck` status before the repair.
+        :class:`FileCheck` status of the original.
     action : str
-        ``kept`` (indexed, untouched), ``rewritten``, or ``removed`` (no complete MCAP header, or a split
-        opened just before the kill that holds no message).
+        ``copied`` (closed cleanly and every chunk verified: copied byte for byte), ``rewritten`` (its
+        recoverable records written to a new file), or ``skipped`` (nothing recoverable, or a split opened
+        just before the kill that holds no message).
     messages_kept : int
-        Messages in the file after the repair.
+        Messages in the repaired copy of the file.
     messages_salvaged : int
-        Of those, complete messages recovered from a partial chunk at the end.
+        Of those, complete messages recovered from a partial chunk.
     messages_lost_estimate : int
-        Messages of the partial chunk that could not be recovered, estimated from its declared size and
-        the mean message record size (the exact number was never written).
+        Messages of partial or damaged chunks that could not be recovered, estimated from their declared
+        size and the mean message record size (the exact number was never written).
     bytes_dropped : int
-        Uncompressed bytes of records that were incomplete or failed their CRC.
+        Bytes of records that were incomplete, failed their CRC or could not be parsed.
     detail : str
     """
 
@@ -1353,7 +1354,11 @@ class FileRepair:
 
 @dataclass(frozen=True)
 class RepairReport:
-    """Result of :func:`repair`: per file, totals, and the regenerated metadata.yaml message count."""
+    """Result of :func:`repair`: per file, totals, and where the verified copy is.
+
+    ``output`` is None when the bag needed no repair (nothing was written); otherwise the directory of the
+    repaired copy, every message of which was read back (``verified_messages``). The original is unchanged.
+    """
 
     directory: str
     files: list
@@ -1361,10 +1366,16 @@ class RepairReport:
     messages_salvaged: int
     messages_lost_estimate: int
     metadata_rewritten: bool
+    output: str | None = None
+    verified_messages: int = 0
 
     def __str__(self) -> str:
-        lines = [f"{self.directory}: {self.messages_kept} messages kept ({self.messages_salvaged} salvaged from "
-                 f"partial chunks), about {self.messages_lost_estimate} lost in partial chunks"
+        if self.output is None:
+            return f"{self.directory}: nothing to repair ({self.messages_kept} messages, every chunk verified)"
+        lines = [f"{self.directory}: repaired copy written to {self.output} (the original is unchanged): "
+                 f"{self.messages_kept} messages kept ({self.messages_salvaged} salvaged from partial chunks), "
+                 f"about {self.messages_lost_estimate} lost in damaged or partial chunks; all "
+                 f"{self.verified_messages} read back"
                  + ("; metadata.yaml regenerated" if self.metadata_rewritten else "")]
         for f in self.files:
             lines.append(f"  {f.path}: {f.status_before} -> {f.action}, {f.messages_kept} messages"
@@ -1385,7 +1396,7 @@ def _parse_chunk_records(raw, on_schema, on_channel):
     while pos + 9 <= size:
         op, ln = _REC.unpack_from(raw, pos)
         end = pos + 9 + ln
-        if end > size or (op == _OP_MESSAGE and ln < 22):
+        if end > size or (op == _OP_MESSAGE and ln < 22) or op == 0 or op > _OP_DATA_END:
             break
         if op == _OP_MESSAGE:
             cid, _, t, _ = struct.unpack_from("<HIQQ", raw, pos + 9)
@@ -1404,35 +1415,144 @@ def _parse_chunk_records(raw, on_schema, on_channel):
 
 
 _MCAP_TO_OPTION = {"": "none", "zstd": "zstd", "lz4": "lz4"}
+_MAX_CHUNK_USIZE = 1 << 31  # a chunk header declaring more is damaged (BagWriter writes 1 MiB by default)
 
 
-def _rewrite_file(src: Path) -> tuple[FileRepair, dict | None]:
-    """Rewrite one unfinished or truncated MCAP file (through a temporary file and os.replace).
+def _chunk_at(data, pos: int, size: int):
+    """The complete, verified chunk record at ``pos``, or None: (end, t0, t1, comp, compressed, raw, crc).
 
-    Returns the report and the file's description {t_min, t_max, count, channels: {cid: (topic, type,
-    channel metadata, count)}}, or None when the file was removed.
+    Verified: its lengths fit the file, its compression is one MCAP names, its data decompress to the size it
+    declares and match its CRC (when it has one)."""
+    if pos + 9 + 32 > size or data[pos] != _OP_CHUNK:
+        return None
+    (ln,) = _U64.unpack_from(data, pos + 1)
+    end = pos + 9 + ln
+    if end > size or ln < 32:
+        return None
+    t0, t1, usize, crc = struct.unpack_from("<QQQI", data, pos + 9)
+    (clen,) = _U32.unpack_from(data, pos + 9 + 28)
+    if clen > 4 or usize > _MAX_CHUNK_USIZE:
+        return None
+    comp = bytes(data[pos + 9 + 32:pos + 9 + 32 + clen]).decode("ascii", "replace")
+    if comp not in _MCAP_TO_OPTION:
+        return None
+    q = pos + 9 + 32 + clen
+    (csize,) = _U64.unpack_from(data, q)
+    if q + 8 + csize != end:
+        return None
+    cdata = data[q + 8:end]
+    try:
+        raw = _decompress_prefix(comp, cdata, usize)
+    except Exception:  # corrupt compressed data
+        return None
+    if len(raw) != usize or (crc != 0 and zlib.crc32(raw) != crc):
+        return None
+    return end, t0, t1, comp, cdata, raw, crc
+
+
+def _resync(data, pos: int, size: int) -> int | None:
+    """The offset of the next verified chunk record after ``pos`` (damaged bytes in between), or None."""
+    q = pos
+    while True:
+        q = data.find(bytes([_OP_CHUNK]), q + 1)
+        if q < 0 or q + 9 + 32 > size:
+            return None
+        if _chunk_at(data, q, size) is not None:
+            return q
+
+
+def _resync_records(data, pos: int, size: int) -> int | None:
+    """After a damaged header: the first offset from which schema, channel and message records lead, record
+    by record, to a verified chunk (the head of the data section), or None."""
+    q = pos
+    while q + 9 <= size:
+        cands = [x for x in (data.find(bytes([op]), q + 1) for op in (_OP_SCHEMA, _OP_CHANNEL, _OP_CHUNK)) if x >= 0]
+        if not cands:
+            return None
+        q = min(cands)
+        r = q
+        for _ in range(100_000):
+            if r + 9 > size:
+                break
+            op, ln = _REC.unpack_from(data, r)
+            if op == _OP_CHUNK:
+                if _chunk_at(data, r, size) is not None:
+                    return q
+                break
+            if op not in (_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE) or r + 9 + ln > size:
+                break
+            r += 9 + ln
+    return None
+
+
+def _summary_declarations(data, size: int) -> list:
+    """[(opcode, body)] of the schema and channel records in a file's summary (a closed file repeats them
+    there), or [] when it has no readable footer."""
+    if size < 8 + _FOOTER_LEN or data[size - 8:] != _MAGIC or data[size - _FOOTER_LEN] != _OP_FOOTER:
+        return []
+    ss, _ = struct.unpack_from("<QQ", data, size - _FOOTER_LEN + 9)
+    out, pos = [], ss
+    while 8 < pos and pos + 9 <= size - _FOOTER_LEN:
+        op, ln = _REC.unpack_from(data, pos)
+        if pos + 9 + ln > size - _FOOTER_LEN:
+            break
+        if op in (_OP_SCHEMA, _OP_CHANNEL):
+            out.append((op, data[pos + 9:pos + 9 + ln]))
+        pos += 9 + ln
+    return out
+
+
+def _rewrite_file(src: Path, dst: Path) -> tuple[FileRepair, dict | None]:
+    """Write the recoverable records of one MCAP file to ``dst`` (a new file); ``src`` is only read.
+
+    Complete chunks are copied as they are after their size and CRC check; the complete messages at the start
+    of a partial chunk go to a new chunk; damaged bytes (a flipped header, a corrupt record) are skipped to
+    the next verified chunk. Returns the report and the description of ``dst`` {t_min, t_max, count,
+    channels: {cid: (topic, type, channel metadata, count)}}, or None when nothing was recoverable (no
+    ``dst`` is then left).
     """
     status, det = _structure(src)
     size = src.stat().st_size
+    notes: list[str] = []
     if size < 17:
-        src.unlink()
-        return FileRepair(src.name, status, "removed", 0, 0, 0, size, "no MCAP header: it held no messages"), None
+        return FileRepair(src.name, status, "skipped", 0, 0, 0, size, "shorter than an MCAP header: no messages"), None
     with open(src, "rb") as fh:
         data = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
-    (hl,) = _U64.unpack_from(data, 9)
-    if data[:8] != _MAGIC or data[8] != _OP_HEADER or 17 + hl > size:
-        src.unlink()
-        return FileRepair(src.name, status, "removed", 0, 0, 0, size, "no complete MCAP header: no messages"), None
-    profile, p = _read_str(data, 17)
-    library, _ = _read_str(data, p)
-    tmp = src.with_name(src.name + _REPAIR_SUFFIX)
-    tmp.unlink(missing_ok=True)
-    out = _McapFile(tmp, compression="none", fsync=False, library=library, profile=profile)
+    try:
+        profile, library, pos = "ros2", LIBRARY, None  # pos: the first record after the header
+        if data[8] == _OP_HEADER:
+            (hl,) = _U64.unpack_from(data, 9)
+            if 17 + hl <= size:
+                try:
+                    profile, p = _read_str(data, 17)
+                    library, _ = _read_str(data, p)
+                    pos = 17 + hl
+                except (struct.error, UnicodeDecodeError, IndexError):
+                    profile, library = "ros2", LIBRARY
+        if data[:8] != _MAGIC:
+            notes.append("damaged MCAP magic (first 8 bytes) rewritten")
+        header_damaged = pos is None
+        if pos is None:  # the header record is damaged: start where records lead to a verified chunk
+            pos = _resync_records(data, 8, size)
+            notes.append("damaged MCAP header: " + (f"records from byte {pos} kept" if pos is not None
+                                                    else "no verified chunk found"))
+            if pos is None:
+                return FileRepair(src.name, status, "skipped", 0, 0, 0, size, "; ".join(notes)), None
+        dst.unlink(missing_ok=True)
+        out = _McapFile(dst, compression="none", fsync=False, library=library, profile=profile)
+        # bytes of a damaged magic or header count as dropped (rewritten): such a file is never copied as is
+        damaged = (8 if data[:8] != _MAGIC else 0) + (pos - 8 if header_damaged else 0)
+        return _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged)
+    finally:
+        data.close()
+
+
+def _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged=0):
+    """The record loop of :func:`_rewrite_file` (``damaged``: bytes of its magic or header already dropped)."""
     types: dict[int, str] = {}
     topics: dict[int, tuple[str, int, dict]] = {}
     head = bytearray()  # schema/channel records met outside chunks, written before the next chunk
-    stats = {"dropped": 0, "salvaged": 0, "lost": 0, "bytes": 0, "msgs": 0}
-    notes: list[str] = []
+    stats = {"dropped": damaged, "salvaged": 0, "lost": 0, "bytes": 0, "msgs": 0}
     loose = [bytearray(), {}, _U64_MAX, 0]  # messages outside chunks (foreign unchunked files)
     last_comp = [""]
 
@@ -1465,20 +1585,47 @@ def _rewrite_file(src: Path) -> tuple[FileRepair, dict | None]:
         head.clear()
         last_comp[0] = comp
 
-    pos = 17 + hl
+    def lost(nbytes):
+        mean = stats["bytes"] / stats["msgs"] if stats["msgs"] else 0.0
+        return (max(1, int(round(nbytes / mean))) if mean else 1) if nbytes > 0 else 0
+
+    def skip_damaged(at, why):
+        """Skip from ``at`` to the next verified chunk; returns the new position or None (end of file)."""
+        nxt = _resync(data, at, size)
+        gap = (size if nxt is None else nxt) - at
+        stats["dropped"] += gap
+        stats["lost"] += lost(gap) if nxt is not None else 0
+        notes.append(f"{why} at byte {at}: " + (f"{gap} bytes skipped to the next verified chunk" if nxt is not None
+                                                 else f"{gap} bytes to the end of the file dropped"))
+        return nxt
+
     try:
-        while pos + 9 <= size:
+        while pos is not None and pos + 9 <= size:
             op, ln = _REC.unpack_from(data, pos)
             end = pos + 9 + ln
-            if op in (_OP_DATA_END, _OP_FOOTER):
+            if op in (_OP_DATA_END, _OP_FOOTER) and end <= size:
                 break
-            if end > size or op == 0 or op > _OP_DATA_END:
-                if op == _OP_CHUNK and pos + 9 + 32 <= size:  # partial chunk: keep its complete messages
+            if op == _OP_CHUNK:
+                ch = _chunk_at(data, pos, size)
+                if ch is not None:
+                    end, t0, t1, comp, cdata, raw, crc = ch
+                    idx, c0, c1, n, used = _parse_chunk_records(raw, on_schema, on_channel)
+                    put_chunk(raw, idx, t0 if n else 0, t1 if n else 0, comp, compressed=cdata, crc=crc)
+                    stats["bytes"] += used
+                    stats["msgs"] += n
+                    if used < len(raw):
+                        notes.append(f"chunk at byte {pos}: {len(raw) - used} bytes after its last complete record")
+                    pos = end
+                    continue
+                nxt = _resync(data, pos, size)
+                if nxt is None and end > size and pos + 9 + 32 <= size:
+                    # the last chunk, cut by a kill: keep the complete messages at its start
                     _, _, usize, _ = struct.unpack_from("<QQQI", data, pos + 9)
                     try:
                         comp, q = _read_str(data, pos + 9 + 28)
                         (csize,) = _U64.unpack_from(data, q)
-                        raw = _decompress_prefix(comp, data[q + 8:min(q + 8 + csize, size)], usize)
+                        raw = _decompress_prefix(comp, data[q + 8:min(q + 8 + csize, size)],
+                                                 min(usize, _MAX_CHUNK_USIZE))
                     except Exception:  # header cut, or a compressed stream too short to yield anything
                         comp, raw = "", b""
                     idx, c0, c1, n, used = _parse_chunk_records(raw, on_schema, on_channel)
@@ -1487,53 +1634,53 @@ def _rewrite_file(src: Path) -> tuple[FileRepair, dict | None]:
                     stats["salvaged"] += n
                     stats["bytes"] += used
                     stats["msgs"] += n
-                    missing = max(usize - used, 0)
+                    missing = max(usize - used, 0) if usize <= _MAX_CHUNK_USIZE else size - pos
                     stats["dropped"] += missing
-                    mean = stats["bytes"] / stats["msgs"] if stats["msgs"] else 0.0
-                    stats["lost"] += (max(1, int(round(missing / mean))) if mean else 1) if missing else 0
+                    stats["lost"] += lost(missing)
                     notes.append(f"partial chunk at byte {pos}: {n} complete messages kept, {missing} of its "
                                  f"{usize} bytes missing")
-                else:
-                    stats["dropped"] += size - pos
-                    notes.append(f"partial record (opcode 0x{op:02x}) at byte {pos}: {size - pos} bytes dropped")
-                break
+                    break
+                pos = skip_damaged(pos, "chunk failing its size/CRC check")
+                continue
+            if end > size or op == 0 or op > _OP_DATA_END:
+                pos = skip_damaged(pos, f"damaged or partial record (opcode 0x{op:02x})")
+                continue
             body = data[pos + 9:end]
-            if op == _OP_SCHEMA:
-                on_schema(body, outside=True)
-            elif op == _OP_CHANNEL:
-                on_channel(body, outside=True)
-            elif op == _OP_MESSAGE and ln >= 22:
-                cid, _, t, _ = struct.unpack_from("<HIQQ", body, 0)
-                buf, lidx = loose[0], loose[1]
-                a = lidx.setdefault(cid, array.array("Q"))
-                a.append(t)
-                a.append(len(buf))
-                buf += data[pos:end]
-                loose[2], loose[3] = min(loose[2], t), max(loose[3], t)
-            elif op == _OP_CHUNK:
-                t0, t1, usize, crc = struct.unpack_from("<QQQI", body, 0)
-                comp, q = _read_str(body, 28)
-                (csize,) = _U64.unpack_from(body, q)
-                cdata = body[q + 8:q + 8 + csize]
-                try:
-                    raw = _decompress_prefix(comp, cdata, usize)
-                    ok = len(raw) == usize and (crc == 0 or zlib.crc32(raw) == crc)
-                except Exception:  # corrupt compressed data: treated like a CRC failure
-                    raw, ok = b"", False
-                if not ok:
-                    stats["dropped"] += usize
-                    notes.append(f"chunk at byte {pos} failed its size/CRC check: dropped")
-                else:
-                    idx, c0, c1, n, used = _parse_chunk_records(raw, on_schema, on_channel)
-                    put_chunk(raw, idx, t0 if n else 0, t1 if n else 0, comp, compressed=cdata, crc=crc)
-                    stats["bytes"] += used
-                    stats["msgs"] += n
-            elif op == _OP_ATTACHMENT:
-                notes.append(f"attachment at byte {pos} not kept")
+            try:
+                if op == _OP_SCHEMA:
+                    on_schema(body, outside=True)
+                elif op == _OP_CHANNEL:
+                    on_channel(body, outside=True)
+                elif op == _OP_MESSAGE and ln >= 22:
+                    cid, _, t, _ = struct.unpack_from("<HIQQ", body, 0)
+                    buf, lidx = loose[0], loose[1]
+                    a = lidx.setdefault(cid, array.array("Q"))
+                    a.append(t)
+                    a.append(len(buf))
+                    buf += data[pos:end]
+                    loose[2], loose[3] = min(loose[2], t), max(loose[3], t)
+                elif op == _OP_ATTACHMENT:
+                    notes.append(f"attachment at byte {pos} not kept")
+            except (struct.error, UnicodeDecodeError, IndexError):
+                pos = skip_damaged(pos, f"unparseable record (opcode 0x{op:02x})")
+                continue
             # message indexes, metadata, chunk indexes, statistics are regenerated
             pos = end
         if loose[1]:
             put_chunk(bytes(loose[0]), loose[1], loose[2], loose[3], last_comp[0])
+        # schemas and channels lost with damaged bytes: a closed file repeats them in its summary
+        missing = []
+        for op, body in _summary_declarations(data, size):
+            try:
+                known = (_parse_schema(body)[0] in types) if op == _OP_SCHEMA else (_parse_channel(body)[0] in topics)
+                if not known:
+                    (on_schema if op == _OP_SCHEMA else on_channel)(body, outside=True)
+                    missing.append(op)
+            except (struct.error, UnicodeDecodeError, IndexError):
+                continue
+        if missing:
+            notes.append(f"{missing.count(_OP_SCHEMA)} schema and {missing.count(_OP_CHANNEL)} channel records "
+                         "taken from the file's summary")
         if head:
             out.write([bytes(head)], sync=False)
         desc = {"t_min": out.t_min, "t_max": out.t_max, "count": out.messages,
@@ -1543,9 +1690,8 @@ def _rewrite_file(src: Path) -> tuple[FileRepair, dict | None]:
         out.finish({"ROS_DISTRO": ROS_DISTRO})
     except BaseException:
         out.abandon()
-        tmp.unlink(missing_ok=True)
+        dst.unlink(missing_ok=True)  # our own partial output, never the source
         raise
-    os.replace(tmp, src)
     return (FileRepair(src.name, status, "rewritten", desc["count"], stats["salvaged"], stats["lost"],
                        stats["dropped"], "; ".join(notes) or det), desc)
 
@@ -1609,72 +1755,159 @@ def _fresh_metadata(descs: list, info: dict | None) -> tuple[list, list, dict, b
         stale = info is None or any(info.get(k) != fresh[k] for k in keys) or (
             {t["topic_metadata"]["name"]: t["message_count"] for t in info.get("topics_with_message_count") or []}
             != {t["name"]: t["count"] for t in topics.values()})
-    except (KeyError, TypeError):  # a malformed topic entry
+    except (KeyError, TypeError, AttributeError):  # a malformed topic entry
         stale = True
     return files, list(topics.values()), custom, stale
 
 
-def repair(directory) -> RepairReport:
-    """Make a killed bag complete: rewrite its unfinished files and regenerate metadata.yaml.
+def _read_back(directory: Path) -> tuple[int, dict]:
+    """(messages, {topic: count}) of a bag, read with ``rosbags`` message by message (the verification of a
+    repaired copy: every chunk decompressed, every record parsed)."""
+    counts: dict[str, int] = {}
+    n = 0
+    with Reader(directory) as r:
+        for c, _, data in r.messages():
+            counts[c.topic] = counts.get(c.topic, 0) + 1
+            n += 1 if data is not None else 0
+    return n, counts
 
-    Every file that is not closed cleanly (no summary, or cut inside a chunk) is rewritten through a
-    temporary file and ``os.replace``: complete chunks are copied as they are (after checking their size and
-    CRC), the complete messages at the start of a partial chunk are kept in a new chunk, and message
-    indexes, summary and footer are written. A file without a complete MCAP header, or a split that holds
-    no message (opened just before the kill), is removed. metadata.yaml is regenerated from the files
-    (topics, QoS and type hashes from the channel records; counts and times from the data) when it does not
-    match them (it lags after a kill); its ``custom_data`` is kept (``complete`` stays ``"false"``) and
-    ``repaired: "true"`` is added. Closed files are not touched; on a complete bag nothing is written.
+
+def default_repair_output(directory) -> Path:
+    """Where :func:`repair` writes the repaired copy of ``directory`` by default: ``<dir>.repaired``
+    beside it (``<dir>.repaired-2``, ... when that exists)."""
+    d = Path(directory)
+    out = d.with_name(d.name + ".repaired")
+    k = 2
+    while out.exists():
+        out = d.with_name(f"{d.name}.repaired-{k}")
+        k += 1
+    return out
+
+
+def repair(directory, out=None) -> RepairReport:
+    """Make a damaged or killed bag readable: write a repaired, verified **copy**; the original is never changed.
+
+    Every file is scanned record by record: a file closed cleanly whose every chunk passes its size and CRC
+    check is copied byte for byte; any other is rewritten into the copy: complete chunks as they are (after
+    their check), the complete messages at the start of a partial chunk in a new chunk, damaged bytes (a
+    flipped header byte, a corrupt record in the middle) skipped to the next verified chunk, then message
+    indexes, summary and footer. A file with nothing recoverable, or a split opened just before a kill that
+    holds no message, is left out of the copy. The copy's metadata.yaml is generated from its files (topics,
+    QoS and type hashes from the channel records; counts and times from the data), ``custom_data`` kept
+    with ``repaired: "true"``. The copy is then read back message by message (``rosbags``) and its count
+    checked against what was kept. When nothing needs repair (every chunk verified, metadata.yaml matches
+    the files), nothing is written.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The bag directory (only read).
+    out : str or Path, optional
+        Directory of the repaired copy (must not exist); default :func:`default_repair_output`.
 
     Returns
     -------
     RepairReport
-        Messages kept, salvaged and (estimated) lost per file; ``str()`` is a report for the user.
+        Messages kept, salvaged and (estimated) lost per file, the copy's directory; ``str()`` is the report.
 
     Raises
     ------
     vtwin.base.errors.RecordingError
-        Not a directory, no .mcap file, or a writer is still recording into it.
+        Not a directory, no .mcap file, a writer is still recording into it, ``out`` exists, nothing of the
+        bag could be recovered, or the copy did not read back as written (it is left in ``out`` for
+        inspection).
     """
     d = Path(directory)
     if not d.is_dir():
         raise RecordingError(f"{d}: not a bag directory")
-    lock = _lock(d, exclusive=True)
+    if out is not None and Path(out).exists():
+        raise RecordingError(f"{out} exists: give a new directory for the repaired copy (nothing was written)")
+    lock = _lock(d, exclusive=False)
     if lock is None:
         raise RecordingError(f"{d} is being recorded now (a writer holds its lock); stop the recorder first: a bag "
                              "is repaired after a crash, not while it is written")
     try:
-        for leftover in [*d.glob("*.mcap" + _REPAIR_SUFFIX), *d.glob("*.mcap" + _PART_SUFFIX), d / _TMP_METADATA]:
-            leftover.unlink(missing_ok=True)
         info = _load_metadata(d)
         paths, listed = _bag_files(d, info)
         paths = [p for p in paths if p.exists()]
         if not paths:
             raise RecordingError(f"{d}: no .mcap files to repair")
-        reports, descs = [], []
-        for p in paths:
-            st, _ = _structure(p)
-            if st == "indexed":
-                desc = _describe_indexed(p)
-                rep = FileRepair(p.name, st, "kept", desc["count"], 0, 0, 0, "")
-            else:
-                rep, desc = _rewrite_file(p)
+        dest = Path(out) if out is not None else default_repair_output(d)
+        work = dest.with_name(dest.name + ".incomplete")
+        if work.exists():
+            raise RecordingError(f"{work} exists (an interrupted repair?): remove it or give another --out")
+        work.mkdir(parents=True)
+        try:
+            reports, descs, intact = [], [], True
+            for p in paths:
+                rep, desc = _rewrite_file(p, work / p.name)
+                clean = (rep.status_before == "indexed" and rep.bytes_dropped == 0 and rep.messages_salvaged == 0
+                         and desc is not None and _summary_count(p) == desc["count"])
+                if clean:  # closed cleanly, every chunk verified: the original bytes are the copy
+                    (work / p.name).unlink()
+                    _copy_file(p, work / p.name)
+                    rep = FileRepair(p.name, rep.status_before, "copied", desc["count"], 0, 0, 0, "every chunk verified")
+                intact = intact and clean
                 if desc is not None and desc["count"] == 0 and len(paths) > 1:  # an unfinished split never used
-                    p.unlink()
-                    rep, desc = FileRepair(p.name, st, "removed", 0, 0, rep.messages_lost_estimate, rep.bytes_dropped,
-                                           "no messages (a split opened just before the kill)"), None
-            reports.append(rep)
-            if desc is not None:
-                descs.append((p.name, desc))
-        files, topics, custom, rewrite = _fresh_metadata(descs, info)
-        if rewrite:
+                    (work / p.name).unlink(missing_ok=True)
+                    rep, desc = FileRepair(p.name, rep.status_before, "skipped", 0, 0, rep.messages_lost_estimate,
+                                           rep.bytes_dropped, "no messages (a split opened just before the kill)"), None
+                reports.append(rep)
+                if desc is not None:
+                    descs.append((p.name, desc))
+            files, topics, custom, stale = _fresh_metadata(descs, info)
+            kept = sum(r.messages_kept for r in reports)
+            totals = (kept, sum(r.messages_salvaged for r in reports), sum(r.messages_lost_estimate for r in reports))
+            if intact and not stale and len(descs) == len(paths):
+                _rmtree_own(work)
+                return RepairReport(str(d), reports, *totals, False, None, 0)
+            if not descs:
+                raise RecordingError(f"{d}: nothing recoverable (no verified chunk or message in "
+                                     f"{', '.join(p.name for p in paths)}); the original is unchanged")
             custom["repaired"] = "true"
-            _write_metadata(d, _metadata_text(files, topics, custom), fsync=True)
-        return RepairReport(str(d), reports, sum(r.messages_kept for r in reports),
-                            sum(r.messages_salvaged for r in reports),
-                            sum(r.messages_lost_estimate for r in reports), rewrite)
+            _write_metadata(work, _metadata_text(files, topics, custom), fsync=True)
+        except BaseException:
+            _rmtree_own(work)
+            raise
+        os.rename(work, dest)
     finally:
         _unlock(lock)
+    try:
+        n, counts = _read_back(dest)
+    except Exception as exc:  # rosbags raises ReaderError, KeyError, ... on a bad copy
+        raise RecordingError(f"the repaired copy {dest} does not read back ({type(exc).__name__}: {exc}); "
+                             f"the original {d} is unchanged") from None
+    want = {t["name"]: t["count"] for t in topics}
+    if n != kept or {k: v for k, v in counts.items() if v} != {k: v for k, v in want.items() if v}:
+        raise RecordingError(f"the repaired copy {dest} reads back {n} messages where {kept} were written; "
+                             f"the original {d} is unchanged")
+    return RepairReport(str(d), reports, *totals, True, str(dest), n)
+
+
+def _summary_count(path: Path) -> int | None:
+    try:
+        return _describe_indexed(path)["count"]
+    except (RecordingError, OSError, struct.error, ValueError, TypeError):
+        return None
+
+
+def _copy_file(src: Path, dst: Path) -> None:
+    import shutil
+
+    shutil.copyfile(src, dst)
+    fd = os.open(dst, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _rmtree_own(work: Path) -> None:
+    """Remove a working directory this module created (the repaired copy in progress), never a user's."""
+    import shutil
+
+    if work.name.endswith(".incomplete"):
+        shutil.rmtree(work, ignore_errors=True)
 
 
 _repair = repair
@@ -1689,7 +1922,8 @@ def open_bag(directory, *, repair: bool = False) -> Reader:
     directory : str or Path
         Bag directory.
     repair : bool, optional
-        Run :func:`repair` first if the bag was not closed cleanly (never while it is being recorded).
+        When the bag was not closed cleanly, write a repaired copy (:func:`repair`, beside it) and open
+        that; the original is never changed.
 
     Raises
     ------
@@ -1704,7 +1938,10 @@ def open_bag(directory, *, repair: bool = False) -> Reader:
         warnings.warn(chk.message, RecordingWarning, stacklevel=2)
     elif chk.needs_repair:
         if repair:
-            _repair(d)
+            rep = _repair(d)
+            if rep.output is not None:
+                warnings.warn(f"{d}: opened its repaired copy {rep.output}", RecordingWarning, stacklevel=2)
+                d = Path(rep.output)
         elif not chk.readable:
             raise RecordingError(chk.message)
         else:
