@@ -546,3 +546,47 @@ def test_gaps_counted_and_reported(wtiv_vessel):
         r = m.evaluate(t[-1])
         assert r.gaps == {f"imu/{P1}": 1}
         assert r.results[0].max_gap_s == pytest.approx(5.1)
+
+
+# ----------------------------------------------------------------------------- one sample far ahead (issue 16)
+def test_one_future_stamped_sample_blinds_nothing(wtiv_vessel):
+    """The issue's probe: one IMU sample stamped 100 s ahead. It used to be accepted, every good sample after
+    it was refused as non-monotonic and the stream stayed STALE for the rest of the run. Now it is held,
+    dropped as ``future_stamp`` by the next sample, and the stream goes on; the other streams never notice."""
+    mon = MotionMonitor(wtiv_vessel, ACCZ, MonitorConfig(window_s=30.0, stale_after_s=2.0))
+    t = np.arange(0.0, 60.0, 0.05)
+    f = np.column_stack([np.zeros((t.size, 2)), G + 0.1 * np.sin(2 * np.pi * t / 8.0)])
+    accepted = 0
+    for i, (ti, fi) in enumerate(zip(t, f)):
+        accepted += mon.add_imu(P1, ti, fi, None)
+        mon.add_pose(ti, (0.0, 0.0, 0.01 * math.sin(ti), 0.0, 0.0, 0.0))
+        if i == 400:  # t = 20 s
+            assert not mon.add_imu(P1, ti + 100.0, fi, None)  # held, not accepted
+    assert accepted == t.size  # every good sample, the one after the glitch included
+    r = mon.evaluate(float(t[-1]))
+    assert r.malformed == {f"imu/{P1}": {"future_stamp": 1}}
+    assert r.results[0].level == "OK" and r.samples[f"imu/{P1}"] == t.size
+
+
+def test_a_real_jump_is_kept_after_one_sample_and_batch_equals_live(wtiv_vessel):
+    """A jump confirmed by the next sample is a gap (counted), not an outlier; the batch path, cut anywhere,
+    gives the live path's buffer and counts: held samples cross batch boundaries."""
+    t = np.concatenate([np.arange(0.0, 10.0, 0.1), [500.0], np.arange(10.0, 12.0, 0.1),  # an outlier
+                        np.arange(30.0, 32.0, 0.1),  # a real gap of 18 s
+                        [31.95, 40.0, 40.0, 31.0, 40.1, 40.2]])  # held, repeated, back in time, confirmed
+    pose = np.zeros((t.size, 6))
+    pose[:, 2] = np.sin(t)
+    live = MotionMonitor(wtiv_vessel, ACCZ, MonitorConfig(window_s=600.0))
+    for ti, pi in zip(t, pose):
+        live.add_pose(ti, pi)
+    for cuts in ([], [100], [101], [50, 100, 121, 140], list(range(1, t.size))):
+        batch = MotionMonitor(wtiv_vessel, ACCZ, MonitorConfig(window_s=600.0))
+        n = sum(batch.add_pose_batch(t[a:b], pose[a:b]) for a, b in zip([0, *cuts], [*cuts, t.size]))
+        assert batch.malformed == live.malformed, cuts
+        a, b = live.series("vessel", "heave", now_s=41.0), batch.series("vessel", "heave", now_s=41.0)
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]), cuts
+        assert n == a[0].size
+    assert live.malformed["pose"] == {"future_stamp": 1, "non_monotonic": 1, "repeated_stamp": 1}
+    assert 500.0 not in live.series("vessel", "heave", now_s=41.0)[0]
+    r = live.evaluate(40.2)
+    assert r.gaps["pose"] == 2  # 11.9 -> 30.0 and 31.95 -> 40.0

@@ -66,7 +66,7 @@ class MotionMonitorNode(Node):
         p("stale_after_s", 2.0, float_param("a channel older than this (data clock) is STALE, s", 0.05, 3600.0,
                                             read_only=True))
         p("stale_wall_s", 5.0, float_param("no message for this many wall-clock s: everything STALE", 0.5, 3600.0))
-        p("max_lag_s", 30.0, float_param("a stream this far (data time) behind the newest no longer holds the "
+        p("max_lag_s", 30.0, float_param("a stream this far (data time) behind the median stream no longer holds the "
                                          "evaluations back (it turns STALE), s", 0.1, 3600.0))
         p("late_after_s", 10.0, float_param("evaluations this far behind the node clock (/clock or wall time) are "
                                             "published STALE: the monitor or its input is late, s", 0.1, 3600.0))
@@ -222,8 +222,9 @@ class MotionMonitorNode(Node):
         """The time up to which every live input stream has delivered, s (None: no live stream).
 
         Evaluations wait for the slowest stream that is alive (a message within ``stale_wall_s`` of wall
-        time) unless it lags the newest by more than ``max_lag_s``: such a stream shows as STALE instead of
-        holding the others back. Driven by the data, not by /clock, the evaluations see the same samples
+        time) unless it lags the median stream by more than ``max_lag_s``: such a stream shows as STALE
+        instead of holding the others back. (A single sample stamped far ahead never gets here: the core
+        holds it until the next sample says whether it was an outlier, :mod:`vtwin.ops.monitor`.) Driven by the data, not by /clock, the evaluations see the same samples
         live and on replay however busy the node is (a DDS reader queues its samples, /clock keeps only the
         newest)."""
         wall = time.monotonic()
@@ -233,9 +234,11 @@ class MotionMonitorNode(Node):
             return None
         if self.first_rx is not None and wall - self.first_rx <= stale_wall and self._streams_missing():
             return None  # start-up: a published stream has not delivered yet (wait for it, at most stale_wall_s)
-        newest = max(alive)
+        # the reference is the (upper) median stream, not the newest: one stream whose clock jumped ahead
+        # (issue 16) must not push the others out as lagging and the evaluations into its future
+        ref = sorted(alive)[len(alive) // 2]
         max_lag = float(self.get_parameter("max_lag_s").value)
-        return min(t for t in alive if newest - t <= max_lag)
+        return min(t for t in alive if ref - t <= max_lag)
 
     def _streams_missing(self) -> bool:
         """A data topic we subscribe to has a publisher but no accepted sample yet."""

@@ -49,7 +49,15 @@ the data cover ``min_fill * window_s`` the report says ``warming_up`` and the le
 partial window.  Malformed samples are rejected and counted per key (``pose``, ``twist``,
 ``imu/<point>``, ``probe/<name>``) and reason: ``bad_shape``, ``wrong_frame``, ``bad_stamp``
 (non-finite), ``inf``, ``nan``, ``non_monotonic`` (stamp before the previous one), ``repeated_stamp``,
-``unknown_point``.  The ``add_*`` methods never raise on bad data: they return False.
+``unknown_point``, ``future_stamp``.  The ``add_*`` methods never raise on bad data: they return False.
+
+One sample stamped far ahead (issue 16: one IMU sample 100 s in the future used to move that stream
+ahead, so that every good sample after it was refused as non-monotonic and the monitor went blind).
+A sample more than ``max_gap_s`` after its stream's previous one is *held*, not yet accepted: the next
+sample decides.  Later than the held one, the jump was real (a gap, counted), and the held sample goes
+in first; between the previous and the held one, the held sample was an outlier: dropped and counted
+as ``future_stamp``.  A genuine gap therefore costs one sample of delay, and a wrong stamp at most
+that sample.  The batch path (``add_*_batch``) applies the same rule (live equals replay).
 
 Buffers: one per source, contiguous numpy arrays with amortised O(1) appends (the live samples
 are slid to the front, or the capacity doubled, when the end is reached; samples older than the
@@ -348,7 +356,7 @@ def weighted_rms(t, x, *, dt=None) -> float:
 class _Buffer:
     """Time-stamped samples of one source: ``t[start:end]``, ``v[start:end]`` (contiguous)."""
 
-    __slots__ = ("t", "v", "start", "end", "width", "last_t", "count", "horizon", "key")
+    __slots__ = ("t", "v", "start", "end", "width", "last_t", "count", "horizon", "key", "held_t", "held_row")
 
     def __init__(self, width: int, horizon_s: float, key: str, capacity: int = 1024):
         self.t = np.empty(capacity)
@@ -360,6 +368,8 @@ class _Buffer:
         self.count = 0
         self.horizon = horizon_s
         self.key = key
+        self.held_t = None  # a sample far ahead of the previous one, waiting for the next (module docstring)
+        self.held_row = None
 
     def __len__(self):
         return self.end - self.start
@@ -538,13 +548,35 @@ class MotionMonitor:
         return out
 
     # ------------------------------------------------------------------ live inputs (one sample)
-    def _stamp_ok(self, buf: _Buffer, t: float) -> bool:
+    def _resolve_held(self, buf: _Buffer, t: float) -> None:
+        """The sample at ``t`` decides a held one: later, the jump was real (held sample appended, gap
+        counted); between the previous sample and it, the held one was an outlier (dropped, counted)."""
+        if buf.held_t is None:
+            return
+        if t > buf.held_t:
+            self._gap(buf.key)
+            buf.append(buf.held_t, buf.held_row)
+            buf.held_t = buf.held_row = None
+        elif buf.last_t < t < buf.held_t:
+            self._bad(buf.key, "future_stamp")
+            buf.held_t = buf.held_row = None
+
+    def _stamp_ok(self, buf: _Buffer, t: float) -> bool | None:
+        """True: append the sample; False: rejected (counted); None: hold it (far ahead of the previous)."""
+        self._resolve_held(buf, t)
         last = buf.last_t
         if t <= last:
             return self._bad(buf.key, "repeated_stamp" if t == last else "non_monotonic")
+        if buf.held_t is not None and t == buf.held_t:
+            return self._bad(buf.key, "repeated_stamp")
         if t - last > self._max_gap and last != -math.inf:
-            self._gap(buf.key)
+            return None
         return True
+
+    @staticmethod
+    def _hold(buf: _Buffer, t: float, row) -> bool:
+        buf.held_t, buf.held_row = t, tuple(row)
+        return False
 
     def add_pose(self, t_s, pose6, *, frame="world") -> bool:
         """One /vessel/pose sample: x, y, z (m), roll, pitch, yaw (rad) of the CoG from its mean.
@@ -568,12 +600,15 @@ class MotionMonitor:
         if s - s != 0.0:
             vals = (x, y, z, r, p, w)
             return self._bad("pose", "nan" if any(v != v for v in vals) else "inf")
-        if not self._stamp_ok(buf, t):
+        ok = self._stamp_ok(buf, t)
+        if ok is False:
             return False
         if buf.end > buf.start:
             prev = buf.v[buf.end - 1]
             r = _unwrap1(r, prev[3])
             w = _unwrap1(w, prev[5])
+        if ok is None:
+            return self._hold(buf, t, (x, y, z, r, p, w))
         buf.append(t, (x, y, z, r, p, w))
         return True
 
@@ -593,8 +628,9 @@ class MotionMonitor:
         s = a + b + c + d + e + f
         if s - s != 0.0:
             return self._bad("twist", "nan" if any(v != v for v in (a, b, c, d, e, f)) else "inf")
-        if not self._stamp_ok(buf, t):
-            return False
+        ok = self._stamp_ok(buf, t)
+        if ok is not True:
+            return False if ok is False else self._hold(buf, t, (a, b, c, d, e, f))
         buf.append(t, (a, b, c, d, e, f))
         return True
 
@@ -632,8 +668,9 @@ class MotionMonitor:
                 return self._bad(key, "inf")
             if all(v != v for v in vals):
                 return self._bad(key, "nan")
-        if not self._stamp_ok(buf, t):
-            return False
+        ok = self._stamp_ok(buf, t)
+        if ok is not True:
+            return False if ok is False else self._hold(buf, t, (fx, fy, fz))
         seen = self._imu_seen[point]
         if partial:
             for k, v in enumerate((fx, fy, fz)):
@@ -665,8 +702,9 @@ class MotionMonitor:
         buf = self._probe_buffer(probe)
         if buf is None:
             return self._bad(key, "bad_shape")
-        if not self._stamp_ok(buf, t):
-            return False
+        ok = self._stamp_ok(buf, t)
+        if ok is not True:
+            return False if ok is False else self._hold(buf, t, (e,))
         buf.append(t, (e,))
         self._probe_xy[probe] = (px, py)
         return True
@@ -687,8 +725,9 @@ class MotionMonitor:
             return self._bad(buf.key, "bad_stamp")
         if r - r != 0.0:
             return self._bad(buf.key, "nan" if r != r else "inf")
-        if not self._stamp_ok(buf, t):
-            return False
+        ok = self._stamp_ok(buf, t)
+        if ok is not True:
+            return False if ok is False else self._hold(buf, t, (r,))
         buf.append(t, (r,))
         return True
 
@@ -703,9 +742,7 @@ class MotionMonitor:
         if r is None:
             return 0
         tt, v, ok = r
-        keep = self._accept(buf, buf.key, tt, ok)
-        buf.extend(tt[keep], v[keep])
-        return int(np.count_nonzero(keep))
+        return self._admitted(buf, buf.key, tt, ok, v)[1]
 
     def _probe_buffer(self, probe):
         buf = self._probes.get(probe)
@@ -740,6 +777,73 @@ class MotionMonitor:
             if ng:
                 self._gap(key, ng)
         return keep
+
+    def _admit(self, buf: _Buffer, key: str, t: np.ndarray, ok: np.ndarray):
+        """The live rule (:meth:`_stamp_ok`, held samples included) on a batch: (indices of the samples to
+        append in order, prepend the buffer's held sample first?, index of a sample to hold at the end or None).
+
+        Vectorised (:meth:`_accept`) unless a sample is held or a step exceeds ``max_gap_s``; then sample by
+        sample, with the counts the live path makes."""
+        if buf.held_t is None:
+            tv = t[ok]
+            prev = np.maximum.accumulate(np.concatenate([[buf.last_t], tv]))[:-1]
+            if not np.any((tv > prev) & (tv - prev > self._max_gap) & (prev != -math.inf)):
+                return np.flatnonzero(self._accept(buf, key, t, ok)), False, None
+        last, held_t, held_i = buf.last_t, buf.held_t, (-1 if buf.held_t is not None else None)
+        keep, pre = [], False
+        for i in np.flatnonzero(ok):
+            ti = float(t[i])
+            if held_i is not None:
+                if ti > held_t:  # the jump was real
+                    self._gap(key)
+                    if held_i < 0:
+                        pre = True
+                    else:
+                        keep.append(held_i)
+                    last, held_t, held_i = held_t, None, None
+                elif last < ti < held_t:  # the held sample was an outlier
+                    self._bad(key, "future_stamp")
+                    held_t, held_i = None, None
+            if ti <= last:
+                self._bad(key, "repeated_stamp" if ti == last else "non_monotonic")
+            elif held_i is not None and ti == held_t:
+                self._bad(key, "repeated_stamp")
+            elif ti - last > self._max_gap and last != -math.inf:
+                held_t, held_i = ti, int(i)
+            else:
+                keep.append(int(i))
+                last = ti
+        if held_i is not None and held_i < 0:  # the buffer's held sample is still undecided
+            return np.asarray(keep, int), False, -1
+        return np.asarray(keep, int), pre, held_i
+
+    def _admitted(self, buf: _Buffer, key: str, t: np.ndarray, ok: np.ndarray, v: np.ndarray, process=None):
+        """Append the admitted samples of a batch (:meth:`_admit`) to ``buf``; ``process(rows, new)`` may change
+        the rows in order (``new``: mask of the rows that are the batch's own accepted samples) before they
+        are appended or held.  Returns (indices into the batch of its samples appended, samples appended: those
+        and a held sample of an earlier batch that this one confirmed)."""
+        idx, pre, hold = self._admit(buf, key, t, ok)
+        if hold == -1:  # the buffer's held sample still waits: nothing of this batch was held
+            hold = None
+        elif not pre:  # the buffer's held sample, if any, was an outlier: dropped (counted by _admit)
+            buf.held_t = buf.held_row = None
+        sel = idx if hold is None else np.append(idx, hold)
+        tk, vk = t[sel], v[sel]
+        new = np.ones(tk.shape[0], bool)
+        if hold is not None:
+            new[-1] = False
+        if pre:
+            tk = np.concatenate([[buf.held_t], tk])
+            vk = np.vstack([np.asarray(buf.held_row, float)[None, :], vk])
+            new = np.concatenate([[False], new])
+            buf.held_t = buf.held_row = None
+        if process is not None and tk.shape[0]:
+            vk = process(vk, new)
+        if hold is not None:
+            buf.held_t, buf.held_row = float(tk[-1]), tuple(vk[-1])
+            tk, vk = tk[:-1], vk[:-1]
+        buf.extend(tk, vk)
+        return idx, int(idx.size) + int(pre)
 
     def _batch_values(self, key, t, vals, width, *, allow_partial_nan=False, frame_ok=True, extra=None):
         """Shared validation of a batch: returns (t, vals, ok) or None when the whole batch is rejected."""
@@ -779,15 +883,14 @@ class MotionMonitor:
             return 0
         t, v, ok = r
         buf = self._pose
-        keep = self._accept(buf, "pose", t, ok)
-        tk, vk = t[keep], v[keep].copy()
-        if tk.shape[0]:
+
+        def unwrap(vk, new):
+            vk = vk.copy()
             for c in (3, 5):  # unwrap roll and yaw, continuing from the last buffered sample
                 prev = buf.v[buf.end - 1, c] if buf.end > buf.start else vk[0, c]
-                col = np.concatenate([[prev], vk[:, c]])
-                vk[:, c] = np.unwrap(col)[1:]
-        buf.extend(tk, vk)
-        return int(tk.shape[0])
+                vk[:, c] = np.unwrap(np.concatenate([[prev], vk[:, c]]))[1:]
+            return vk
+        return self._admitted(buf, "pose", t, ok, v, unwrap)[1]
 
     def add_twist_batch(self, t, twist, *, frame="world") -> int:
         """Many /vessel/twist samples: ``t`` (n,), ``twist`` (n, 6); see :meth:`add_twist`."""
@@ -795,9 +898,7 @@ class MotionMonitor:
         if r is None:
             return 0
         t, v, ok = r
-        keep = self._accept(self._twist, "twist", t, ok)
-        self._twist.extend(t[keep], v[keep])
-        return int(np.count_nonzero(keep))
+        return self._admitted(self._twist, "twist", t, ok, v)[1]
 
     def add_imu_batch(self, point, t, f, w=None, *, frame=None) -> int:
         """Many IMU samples of one point: ``t`` (n,), ``f`` (n, 3) specific force, ``w`` (n, 3) rates."""
@@ -819,15 +920,15 @@ class MotionMonitor:
         if r is None:
             return 0
         t, v, ok = r
-        keep = self._accept(buf, buf.key, t, ok)
-        vk = v[keep]
         seen = self._imu_seen[point]
-        if vk.shape[0]:
-            fin = np.isfinite(vk).any(axis=0)
-            for k in range(3):
-                seen[k] = seen[k] or bool(fin[k])
-        buf.extend(t[keep], vk)
-        return int(vk.shape[0])
+
+        def mark_seen(vk, new):  # the axes measured, from the samples accepted now (as the live path)
+            if new.any():
+                fin = np.isfinite(vk[new]).any(axis=0)
+                for k in range(3):
+                    seen[k] = seen[k] or bool(fin[k])
+            return vk
+        return self._admitted(buf, buf.key, t, ok, v, mark_seen)[1]
 
     def add_probe_batch(self, probe, t, xy, eta, *, frame="world") -> int:
         """Many wave-probe samples: ``t`` (n,), ``xy`` (2,) or (n, 2) m, ``eta`` (n,) m."""
@@ -846,11 +947,10 @@ class MotionMonitor:
         if r is None:
             return 0
         t, v, ok = r
-        keep = self._accept(buf, key, t, ok)
-        if keep.any():
-            self._probe_xy[probe] = tuple(xy[np.flatnonzero(keep)[-1]])
-        buf.extend(t[keep], v[keep])
-        return int(np.count_nonzero(keep))
+        idx, n = self._admitted(buf, key, t, ok, v)
+        if idx.size:  # the position of the newest sample appended
+            self._probe_xy[probe] = tuple(xy[idx[-1]])
+        return n
 
     def add_many(self, *, pose=None, twist=None, imu=None, probes=None, relative=None) -> dict:
         """Several sources at once, in the layout of ``vtwin_recording.recording.Recording``.
