@@ -424,6 +424,69 @@ def test_monitor_survives_malformed_messages(env, probe, tmp_path):
         assert mon.stop() == 0, mon.text()[-3000:]
 
 
+def test_one_future_stamped_sample_does_not_blind_the_monitor(env, probe, tmp_path):
+    """The issue-16 probe: one Imu on P1 stamped 100 s ahead. The node used to move its data clock there,
+    turn every status STALE for the rest of the run and refuse P1's good samples as non-monotonic. Now the
+    sample is dropped as future_stamp and the evaluations carry on with every stream."""
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import Imu
+    from std_msgs.msg import String
+    from vessel_sim.ros_common import DATA, LATCHED
+    from vtwin.hydro.vessel import load_vessel
+
+    mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 10.0, "operability": False}, env,
+                      tmp_path / "monitor.log")
+    try:
+        assert mon.wait_for("ready:", 60), mon.text()
+        desc = probe.create_publisher(String, "/vessel/description", LATCHED)
+        pose = probe.create_publisher(PoseStamped, "/vessel/pose", DATA)
+        imu = probe.create_publisher(Imu, "/vessel/points/P1_main_crane_rest/imu", DATA)
+        desc.publish(String(data=load_vessel("wtiv").text))
+        assert spin_until(probe, lambda: pose.get_subscription_count() > 0 and imu.get_subscription_count() > 0, 20)
+        spin_until(probe, lambda: False, 1.0)
+        t0 = float(int(time.time()))
+
+        def stamp(msg, t):
+            msg.header.stamp.sec = int(t)
+            msg.header.stamp.nanosec = int(round((t % 1) * 1e9))
+
+        n, glitch_at = 360, 60  # 18 s at 20 Hz; the glitch at 3 s
+        for i in range(n):
+            t = t0 + 0.05 * i
+            m = PoseStamped()
+            m.header.frame_id = "world"
+            stamp(m, t)
+            m.pose.orientation.w = 1.0
+            m.pose.position.z = 0.2 * math.sin(t)
+            pose.publish(m)
+            k = Imu()
+            k.header.frame_id = "P1_main_crane_rest"
+            stamp(k, t + 100.0 if i == glitch_at else t)
+            k.linear_acceleration.z = 9.81 + 0.05 * math.sin(t)
+            imu.publish(k)
+            spin_until(probe, lambda: False, 0.05)
+
+        def evaluations():
+            out = []
+            for d in probe.diag:
+                st = {x.name: x for x in d.status}
+                if "motion_monitor/input" in st:
+                    out.append((d.header.stamp.sec + 1e-9 * d.header.stamp.nanosec, st))
+            return out
+        spin_until(probe, lambda: False, 1.0)
+        ev = [(t - t0, st) for t, st in evaluations() if t0 + 4.0 < t <= t0 + 0.05 * (n - 1)]
+        assert len(ev) >= 5, [round(t - t0, 2) for t, _ in evaluations()][-20:]
+        for t, st in ev:  # after the glitch: P1 and the pose are evaluated on the data clock, fresh
+            p1 = [x for name, x in st.items() if name.endswith("/P1_main_crane_rest")]
+            assert p1 and all(x.level != 3 for x in p1), (t, [(x.name, x.level, x.message) for x in p1][:3])
+        inp = _values(ev[-1][1]["motion_monitor/input"])
+        assert int(inp.get("malformed_imu/P1_main_crane_rest_future_stamp", 0)) == 1, inp
+        assert not any("non_monotonic" in k for k in inp), inp
+        assert max(t for t, _ in evaluations()) < t0 + 0.05 * n + 5.0  # the clock never jumped 100 s ahead
+    finally:
+        assert mon.stop() == 0, mon.text()[-3000:]
+
+
 def test_monitor_goes_stale_when_input_stops(env, probe, tmp_path):
     """Data, then silence: statuses become STALE instead of a stale OK."""
     mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 20.0, "use_sim_time": True, "stale_wall_s": 2.0,
