@@ -132,6 +132,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--wait-timeout-s", type=float, default=20.0)
     p.add_argument("--no-clock", action="store_true", help="do not make /clock from the log times")
     p.add_argument("--topics", nargs="*", help="replay only these topics (description and trial always)")
+    from vtwin.cli import guard_numbers
+
+    guard_numbers(p, command="replay")
     return p
 
 

@@ -73,9 +73,19 @@ def run(node_factory, argv=None) -> int:
     The node may define ``done`` (bool attribute) and ``close()`` (called once on the way out).
     Returns the process exit code (0, or 2 on a user-input error raised by the factory).
     """
+    from rclpy.exceptions import ParameterException
     from vtwin.base.errors import VtwinError
 
-    rclpy.init(args=argv if argv is not None else sys.argv)
+    args = list(argv if argv is not None else sys.argv)
+    own = args[1:args.index("--ros-args")] if "--ros-args" in args else args[1:]
+    if "-h" in own or "--help" in own:
+        return _print_parameters(node_factory, args[0] if args else "node")
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as exc:  # rclpy's UnknownROSArgsError and kin: one line, not a traceback
+        print(f"error: {exc}; node arguments are ROS arguments: --ros-args -p name:=value (list them with "
+              "--help)", file=sys.stderr)
+        return 2
     stop = {"flag": False}
 
     def on_term(signum, frame):
@@ -94,7 +104,7 @@ def run(node_factory, argv=None) -> int:
             executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (VtwinError, ValueError) as exc:
+    except (VtwinError, ValueError, ParameterException) as exc:  # ParameterException: a value out of its range
         print(f"error: {exc}", file=sys.stderr)
         code = 2
     finally:
@@ -110,3 +120,30 @@ def run(node_factory, argv=None) -> int:
         if rclpy.ok():
             rclpy.shutdown()
     return code
+
+
+def _print_parameters(node_factory, prog: str) -> int:
+    """``--help`` of a node command: its parameters with defaults, ranges and descriptions; exit code 0."""
+    rclpy.init(args=[prog])
+    try:
+        node = node_factory()
+        try:
+            names = sorted(node._parameters)  # noqa: SLF001 -- every declared parameter
+            descs = node.describe_parameters(names)
+            print(f"usage: {prog} [--ros-args -p name:=value ...]\n\nparameters of node {node.get_name()}:")
+            for name, d in zip(names, descs):
+                value = node.get_parameter(name).value
+                rng = ""
+                for r in (*d.floating_point_range, *d.integer_range):
+                    rng = f" [{r.from_value:g}, {r.to_value:g}]"
+                ro = " (read-only)" if d.read_only else ""
+                print(f"  {name} = {value!r}{rng}{ro}" + (f"\n      {d.description}" if d.description else ""))
+        finally:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+    finally:
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0

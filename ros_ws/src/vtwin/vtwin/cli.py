@@ -19,7 +19,7 @@ import numpy as np
 
 from vtwin import DOF_NAMES
 from vtwin.base.errors import VtwinError
-from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
+from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA, RANGES
 
 LOG = logging.getLogger("vtwin")
 
@@ -544,6 +544,91 @@ def cmd_operability(args):
     _emit(args, out, "\n".join(lines))
 
 
+# ----------------------------------------------------------------------------- numeric arguments
+_INF = math.inf
+# option -> (lowest, highest, what, lowest excluded): every number a command line takes is checked here
+# before anything is computed (issue 16: --hs-m 1e6 gave 203,195 deg of roll, --n-directions 1e7 took 4.8 GB,
+# --duration-s nan "cannot convert float NaN to integer").  "<command> <option>" overrides "<option>".  Sea
+# state values: vtwin.base.sea_state.RANGES, the simulator node's.  An option not listed must be finite.
+NUMBER_BOUNDS = {
+    "--hs-m": (*RANGES["hs_m"][:2], RANGES["hs_m"][2], False),
+    "response --hs-m": (0.0, RANGES["hs_m"][1], "significant wave height, m (0 has no response)", True),
+    "operability --hs-m": (0.0, RANGES["hs_m"][1], "significant wave height, m", True),
+    "--tp-s": (*RANGES["tp_s"][:2], RANGES["tp_s"][2], False),
+    "--tp-grid-s": (*RANGES["tp_s"][:2], RANGES["tp_s"][2], False),
+    "--gamma": (*RANGES["gamma"][:2], RANGES["gamma"][2], False),
+    "--heading-deg": (*RANGES["heading_deg"][:2], "wave heading, deg", False),
+    "--headings-deg": (*RANGES["heading_deg"][:2], "wave heading, deg", False),
+    "--seed": (*RANGES["seed"][:2], RANGES["seed"][2], False),
+    "--components": (*RANGES["n_components"][:2], RANGES["n_components"][2], False),
+    "--regular-amplitude-m": (*RANGES["amplitude_m"][:2], RANGES["amplitude_m"][2], True),
+    "--regular-period-s": (*RANGES["period_s"][:2], RANGES["period_s"][2], False),
+    "--duration-h": (0.0, 1000.0, "exposure, h", True),
+    "--exposure-h": (0.0, 1000.0, "exposure, h", True),
+    "--spreading-s": (0.0, 200.0, "cos-2s spreading exponent", False),
+    "--n-directions": (1, 721, "wave directions of the spread sea", False),
+    "--heel-max-deg": (0.0, 90.0, "largest heel, deg", True),
+    "--heel-step-deg": (0.0, 45.0, "heel step, deg", True),
+    "--heading-step-deg": (0.0, 180.0, "heading step, deg", True),
+    "--hs-max-m": (0.0, RANGES["hs_m"][1], "upper end of the Hs search, m", True),
+    "--duration-s": (0.0, 86400.0, "simulated duration, s (at most a day per run)", True),
+    "up --duration-s": (0.0, 1e7, "simulated duration, s (0: until Ctrl-C)", False),
+    "--dt-s": (0.0, 1.0, "time step, s", True),
+    "--ramp-s": (0.0, 3600.0, "wave ramp-in, s", False),
+    "--skip-s": (0.0, 1e6, "start-up left out, s", False),
+    "--initial-deg": (-60.0, 60.0, "initial angle, deg", False),
+    "--initial-m": (-50.0, 50.0, "initial heave, m", False),
+    "--rho": (0.0, 1e4, "water density, kg/m^3", True),
+    "--g": (0.0, 100.0, "gravity, m/s^2", True),
+    "--ulen": (0.0, 1e6, "WAMIT length scale, m", True),
+    "--water-depth-m": (0.0, _INF, "water depth, m (inf: deep water)", True),
+    "--rotation-center-m": (-1e5, 1e5, "rotation centre, m", False),
+    "--window-s": (10.0, 86400.0, "monitor window, s", False),
+    "--every-s": (0.0, 3600.0, "evaluation step, s", True),
+    "--max-rate-hz": (0.0, 1e4, "rate, Hz", True),
+    "--rrd-rate-hz": (0.0, 1e4, "rate, Hz", True),
+    "--rate-hz": (0.0, 1000.0, "rate, Hz", True),
+    "--real-time-factor": (0.0, 1000.0, "real-time factor", True),
+    "--max-effects": (1, 8, "effects added", False),
+    "--jobs": (0, 64, "worker processes (0: one per core)", False),
+    "--min-score": (0.0, 1.0, "held-out score", False),
+    "--tail-fraction": (0.0, 1.0, "fraction of the largest amplitudes", True),
+    "--domain-id": (0, 232, "ROS_DOMAIN_ID", False),
+}
+
+
+def _checked_number(conv, option: str, bounds):
+    """An argparse ``type`` that converts with ``conv`` (float or int) and checks finiteness and bounds."""
+    def check(text):
+        try:
+            v = conv(text)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"{text!r} is not a{' whole' if conv is int else ''} number") from None
+        if bounds is None:
+            if conv is float and not math.isfinite(v):
+                raise argparse.ArgumentTypeError(f"{text} is not a finite number")
+            return v
+        lo, hi, what, lo_open = bounds
+        if (conv is float and math.isnan(v)) or v < lo or v > hi or (lo_open and v == lo) or (
+                conv is float and math.isinf(v) and not math.isinf(hi)):
+            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            raise argparse.ArgumentTypeError(f"{text} is outside {rng} ({what})")
+        return v
+    check.__name__ = conv.__name__
+    return check
+
+
+def guard_numbers(parser: argparse.ArgumentParser, bounds: dict = NUMBER_BOUNDS, command: str = "") -> None:
+    """Give every float or int option of ``parser`` and its subcommands the checks of ``bounds``."""
+    for action in parser._actions:  # noqa: SLF001 -- argparse has no public walk of its actions
+        if isinstance(action, argparse._SubParsersAction):  # noqa: SLF001
+            for name, sub in action.choices.items():
+                guard_numbers(sub, bounds, name)
+        elif action.type in (float, int) and action.option_strings:
+            opt = max(action.option_strings, key=len)
+            action.type = _checked_number(action.type, opt, bounds.get(f"{command} {opt}", bounds.get(opt)))
+
+
 # ----------------------------------------------------------------------------- parser
 def _sea_args(p, *, hs=DEFAULT_SEA.hs_m, tp=DEFAULT_SEA.tp_s, gamma=DEFAULT_SEA.gamma):
     p.add_argument("--hs-m", type=float, default=hs, help=f"significant wave height, m (default {hs})")
@@ -703,6 +788,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", help="write the polar operability diagram (with --mode: limits and operability) to this PNG")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_operability)
+    guard_numbers(ap)
     return ap
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from vtwin.cli import guard_numbers
 
 # the README's main command: a few minutes of simulated time on the default vessel, recorded, summarised
 DEMO = ["up", "--vessel", "wtiv", "--duration-s", "360", "--real-time-factor", "10", "--window-s", "300",
@@ -28,6 +29,7 @@ def _to_rerun(argv) -> int:
     p.add_argument("recording", help="rosbag2 directory or .mcap file")
     p.add_argument("-o", "--out", required=True, help="output .rrd file")
     p.add_argument("--max-rate-hz", type=float, default=20.0, help="downsample denser recordings to this rate")
+    guard_numbers(p, command=p.prog.split()[-1])
     a = p.parse_args(argv)
     from vtwin_viewer.viewer import to_rerun
 
@@ -47,15 +49,22 @@ def _bag(argv) -> int:
     r.add_argument("recording")
     r.add_argument("--out", default=None, help="directory of the repaired copy (must not exist); default "
                                                "RECORDING.repaired beside it")
+    guard_numbers(p, command=p.prog.split()[-1])
     a = p.parse_args(argv)
     if a.what == "info":
         from vtwin_recording.recording import recording_info
 
         info = recording_info(a.recording)
+        note = _interrupted_note(a.recording, info)
+        if note:
+            info["interrupted"] = True
+            info["note"] = note
         if a.json:
             print(json.dumps(info, indent=1, default=str))
         else:
             print(f"{info['path']}: {info['message_count']} messages, {info['duration_s']:.2f} s")
+            if note:
+                print(f"  note: {note}")
             for t, d in info["topics"].items():
                 print(f"  {t:48s} {d['type']:36s} {d['count']}")
         return 0
@@ -89,6 +98,23 @@ def _predictor(vessel, criteria, exposure_s):
     return predictor
 
 
+def _interrupted_note(path, info) -> str:
+    """What ``vtwin bag info`` must say of a recording its recorder did not close (issue 16: stale counts were
+    shown with no note)."""
+    from pathlib import Path
+
+    from vtwin_recording.bag import check_bag
+
+    complete = str((info.get("custom_data") or {}).get("complete", "")).lower()
+    d = Path(path)
+    chk = check_bag(d) if d.is_dir() else None
+    if complete != "false" and (chk is None or not chk.needs_repair):
+        return ""
+    why = "its recorder did not close it (interrupted)" if complete == "false" else chk.message
+    return (f"{why}: the counts are those of metadata.yaml, which may lag the files; `vtwin bag repair {path}` "
+            "writes a checked copy with exact counts")
+
+
 def _monitor_offline(argv) -> int:
     p = argparse.ArgumentParser(prog="vtwin monitor-offline",
                                 description="run the motion monitor over a recording without ROS: the final window's "
@@ -101,6 +127,7 @@ def _monitor_offline(argv) -> int:
     p.add_argument("--no-prediction", action="store_true",
                    help="skip the frequency-domain prediction per heading (the node's operability:=false)")
     p.add_argument("--json", action="store_true")
+    guard_numbers(p, command=p.prog.split()[-1])
     a = p.parse_args(argv)
     from vtwin.ops.advisor import replay_documents
     from vtwin.ops.criteria import load_criteria
@@ -128,11 +155,20 @@ def _monitor_offline(argv) -> int:
         from vtwin.base.jsonsafe import json_safe
 
         print(json.dumps(json_safe({"t_s": rep.t_s, "filled_s": rep.filled_s, "warming_up": rep.warming_up,
-                                    "results": rows, "operability": docs[-1]}), indent=1, allow_nan=False))
+                                    "results": rows, "operability": docs[-1],
+                                    # samples the monitor refused (NaN, inf, out of order, ...) and the
+                                    # recording's own defects: never dropped silently (issue 16)
+                                    "rejected_samples": rep.malformed, "gaps": rep.gaps,
+                                    "recording_defects": rec.defects}), indent=1, allow_nan=False))
     else:
         for r in rows:
             u = r["utilisation"]
             print(f"{r['name']:70s} {r['level']:6s} {'-' if u is None else f'{u:.3f}'}")
+        if rep.malformed:
+            print("rejected samples: " + "; ".join(f"{k} {', '.join(f'{why} {n}' for why, n in d.items())}"
+                                                   for k, d in sorted(rep.malformed.items())))
+        if rec.defects:
+            print(f"recording defects: {json.dumps(rec.defects, default=str)}")
         for mode, m in docs[-1]["modes"].items():
             go = {True: "GO", False: "NO-GO", None: "unknown"}[m["go"]]
             print(f"operability {mode:30s} {go:8s} governing {(m['governing'] or {}).get('criterion', '-')}")
@@ -184,7 +220,7 @@ def main(argv=None) -> int:
             from vtwin_viewer.viewer_node import main as view
 
             return view(["vtwin_view", *rest])
-        node_args = ["--ros-args", *rest] if rest and rest[0] != "--ros-args" else rest
+        node_args = ["--ros-args", *rest] if rest and rest[0] not in ("--ros-args", "-h", "--help") else rest
         if cmd == "sim":
             from vessel_sim.sim_node import main as node_main
         elif cmd == "record":

@@ -23,6 +23,7 @@ import yaml
 from vtwin.base.errors import VtwinError
 
 from vtwin_recording.recording import RecordingError, read_recording
+from vtwin.cli import guard_numbers
 
 __all__ = ["main", "find_recordings", "load_trials"]
 
@@ -117,6 +118,7 @@ def main(argv=None) -> int:
                         "a 30 min campaign at 20 Hz is ~400 MB, at 5 Hz ~100 MB)")
     p.add_argument("--no-baseline", action="store_true", help="skip the PySINDy baseline")
     p.add_argument("--quiet", action="store_true")
+    guard_numbers(p, command="diagnose")
     a = p.parse_args(argv)
     say = (lambda s: None) if a.quiet else (lambda s: print(f"vtwin diagnose: {s}", flush=True))
     try:

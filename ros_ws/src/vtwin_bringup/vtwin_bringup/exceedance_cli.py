@@ -100,6 +100,9 @@ def _parser():
     p.add_argument("--skip-s", type=float, default=0.0, help="leave out the first SKIP_S seconds (start-up transient)")
     p.add_argument("--tail-fraction", type=float, default=0.5,
                    help="fraction of the amplitudes, the largest, in the Weibull tail fit (default 0.5)")
+    from vtwin.cli import guard_numbers
+
+    guard_numbers(p, command="exceedance")
     return p
 
 

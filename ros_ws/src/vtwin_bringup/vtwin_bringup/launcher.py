@@ -212,6 +212,9 @@ def parser() -> argparse.ArgumentParser:
                    help="loopback (default): nothing leaves this host; subnet: discover on the ship's network")
     p.add_argument("--verbose", action="store_true", help="echo every node's log lines")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    from vtwin.cli import guard_numbers
+
+    guard_numbers(p, command="up")
     return p
 
 

@@ -725,7 +725,9 @@ def _open_reader(path) -> tuple[Path, Reader]:
         reader = Reader(path)
         reader.open()
     except Exception as exc:  # rosbags raises ReaderError, KeyError, OSError ... for broken bags
-        raise RecordingError(f"{path}: not a readable recording: {exc}") from None
+        hint = path if path.is_dir() else path.parent
+        raise RecordingError(f"{path}: not a readable recording: {exc}; if a crash cut it off, `vtwin bag repair "
+                             f"{hint}` writes a readable copy") from None
     return path, reader
 
 

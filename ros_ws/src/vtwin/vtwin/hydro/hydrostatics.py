@@ -261,7 +261,20 @@ class HydrostaticModel:
                 return self.integrals(*placement(phi, theta, dz)).volume - v0
 
             def solve_dz(theta):
-                return brentq(lambda dz: vol_err(dz, theta), -scale, scale, xtol=1e-6)
+                # rotated about a G far above the hull (a high KG), the hull moves by about KG (1 - cos phi):
+                # widen the bracket until it holds the root (issue 16: KG 500 m gave scipy's "f(a) and f(b)
+                # must have different signs")
+                lo, hi = -scale, scale
+                f_lo, f_hi = vol_err(lo, theta), vol_err(hi, theta)
+                while f_lo * f_hi > 0 and hi - lo < 1e5:
+                    lo, hi = 2 * lo, 2 * hi
+                    f_lo, f_hi = vol_err(lo, theta), vol_err(hi, theta)
+                if f_lo * f_hi > 0:
+                    from vtwin.base.errors import VtwinError
+
+                    raise VtwinError(f"GZ at {h:g} deg heel: no sinkage within {hi:g} m gives the upright "
+                                     f"displacement (KG {G[2]:g} m, hull depth {v.depth:g} m): check loading.cog_m")
+                return brentq(lambda dz: vol_err(dz, theta), lo, hi, xtol=1e-6)
 
             theta = 0.0
             dz = solve_dz(theta)

@@ -158,6 +158,7 @@ def build_model(vessel: Vessel | str, *, check: bool = True) -> VesselModel:
         vessel = widened
     if check:
         check_displacement(vessel, hs)
+        _check_stable(vessel, hs)
     R, t = vessel.equilibrium_transform()
     cog_e = R @ vessel.loading.cog + t
     shift = np.array([cog_e[0], cog_e[1], 0.0])
@@ -170,6 +171,19 @@ def build_model(vessel: Vessel | str, *, check: bool = True) -> VesselModel:
     return VesselModel(vessel=vessel, hydrostatics=hs, mass=m, mass_matrix=M, stiffness=hs.stiffness,
                        mooring=_mooring_matrix(vessel, to_hydro, cog_h), cog_hydro=cog_h,
                        body_to_hydro=to_hydro, free=free, hydrostatic_model=hm)
+
+
+def _check_stable(vessel: Vessel, hs) -> None:
+    """A free roll or pitch with GM <= 0 has no equilibrium to oscillate about: every response computed from
+    it would be meaningless (issue 16: KG 500 m on a 10 m deep hull ran the BEM solve, then nonsense)."""
+    from vtwin.base.errors import VesselFileError
+
+    for dof, gm, name in (("roll", hs.gm_t_m, "GM_T"), ("pitch", hs.gm_l_m, "GM_L")):
+        if dof in vessel.loading.free_dofs and not gm > 0:
+            raise VesselFileError(vessel.path or vessel.name, "loading.cog_m",
+                                  f"{name} = {gm:.3g} m: the vessel is unstable in {dof} at this loading (KG "
+                                  f"{hs.kg_m:.3g} m, KB + BM {hs.kb_m + (hs.bm_t_m if dof == 'roll' else hs.bm_l_m):.3g}"
+                                  " m); check the centre of gravity (loading.cog_m[2]) and the hull")
 
 
 # ----------------------------------------------------------------------------- databases

@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from vtwin import DOF_NAMES
 from vtwin.base.errors import VesselFileError
@@ -732,24 +731,24 @@ def vessel_from_text(text: str, *, source: str = "/vessel/description") -> Vesse
     vtwin.base.errors.VesselFileError
         The text is not a valid vessel file.
     """
-    import yaml
+    from vtwin.base.userfile import UserFileError, load_yaml
 
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise VesselFileError(source, "(text)", f"is not valid YAML: {getattr(exc, 'problem', exc)}") from None
+        data = load_yaml(text)
+    except UserFileError as exc:
+        raise VesselFileError(source, exc.where, exc.message) from None
     return parse_vessel(data, source=source, text=text)
 
 
 def load_vessel(name_or_path: str | Path) -> Vessel:
     """Load and validate a vessel file (or a built-in vessel by name)."""
+    from vtwin.base.userfile import UserFileError, load_yaml, read_text
+
     path = vessel_path(name_or_path)
-    text = path.read_text(encoding="utf-8")
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "(file)"
-        raise VesselFileError(path, where, f"is not valid YAML: {getattr(exc, 'problem', exc)}") from None
+        text = read_text(path)
+        data = load_yaml(text)
+    except UserFileError as exc:
+        raise VesselFileError(path, exc.where, exc.message) from None
     v = parse_vessel(data, source=path, base=path.parent, text=text)
     return v.with_changes(path=path)

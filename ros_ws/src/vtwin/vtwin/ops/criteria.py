@@ -922,8 +922,13 @@ def load_criteria(path=None) -> CriteriaSet:
         Unreadable file, invalid YAML, duplicate keys, unknown keys or units, a number
         without its ``source``, a criterion without its ``limit``, ...
     """
+    from vtwin.base.userfile import UserFileError, read_text
+
     p = _criteria_path(path)
-    text = p.read_text(encoding="utf-8")
+    try:
+        text = read_text(p)
+    except UserFileError as exc:
+        raise CriteriaError(p, exc.where, exc.message) from None
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
         data = yaml.safe_load(text)
@@ -931,6 +936,8 @@ def load_criteria(path=None) -> CriteriaSet:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "(file)"
         raise CriteriaError(p, where, f"is not valid YAML: {getattr(exc, 'problem', exc)}") from None
+    except RecursionError:
+        raise CriteriaError(p, "(file)", "is nested too deeply to read: not a criteria file") from None
     _check_duplicate_keys(node, "", p)
     return parse_criteria(data, source=str(p))
 

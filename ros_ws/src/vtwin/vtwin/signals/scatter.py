@@ -331,13 +331,13 @@ def _resolve(path_or_name) -> Path:
 
 
 def _load_yaml(p: Path) -> Scatter:
-    import yaml
+    from vtwin.base.userfile import UserFileError, load_yaml, read_text
 
     where = str(p)
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise ScatterError(f"{where}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        data = load_yaml(read_text(p))
+    except UserFileError as exc:
+        raise ScatterError(f"{where}: {exc.where}: {exc.message}") from None
     if not isinstance(data, dict):
         _fail(where, "must be a YAML mapping starting with 'schema: scatter/1'")
     if "schema" not in data:
@@ -370,10 +370,16 @@ def _load_yaml(p: Path) -> Scatter:
 
 
 def _load_csv(p: Path) -> Scatter:
+    from vtwin.base.userfile import UserFileError, read_text
+
     where = str(p)
     meta: dict[str, str] = {}
     rows = []
-    for line in p.read_text(encoding="utf-8").splitlines():
+    try:
+        text = read_text(p)
+    except UserFileError as exc:
+        raise ScatterError(f"{p}: {exc.where}: {exc.message}") from None
+    for line in text.splitlines():
         s = line.strip()
         if not s:
             continue
