@@ -590,3 +590,26 @@ def test_a_real_jump_is_kept_after_one_sample_and_batch_equals_live(wtiv_vessel)
     assert 500.0 not in live.series("vessel", "heave", now_s=41.0)[0]
     r = live.evaluate(40.2)
     assert r.gaps["pose"] == 2  # 11.9 -> 30.0 and 31.95 -> 40.0
+
+
+def test_a_clock_restart_is_followed_and_batch_equals_live(wtiv_vessel):
+    """A replay started again (the stamps go back 50 s and continue): the stream follows the new time
+    (``clock_restart``: its old samples dropped) instead of refusing every sample from then on; one late
+    sample far back, not followed, is only ``non_monotonic``. The batch path, cut anywhere, agrees."""
+    t = np.concatenate([np.arange(0.0, 60.0, 0.1), [5.0], np.arange(60.0, 70.0, 0.1),  # one late sample
+                        np.arange(20.0, 40.0, 0.1)])  # the restart
+    pose = np.zeros((t.size, 6))
+    pose[:, 2] = np.cos(t)
+    live = MotionMonitor(wtiv_vessel, ACCZ, MonitorConfig(window_s=600.0))
+    for ti, pi in zip(t, pose):
+        live.add_pose(ti, pi)
+    assert live.malformed["pose"] == {"non_monotonic": 1, "clock_restart": 1}
+    tt = live.series("vessel", "heave", now_s=40.0)[0]
+    assert tt[0] == pytest.approx(20.0) and tt[-1] == pytest.approx(39.9) and tt.size == 200
+    for cuts in ([], [600], [601], [702], [300, 701, 703, 800], list(range(1, t.size, 7))):
+        batch = MotionMonitor(wtiv_vessel, ACCZ, MonitorConfig(window_s=600.0))
+        for a, b in zip([0, *cuts], [*cuts, t.size]):
+            batch.add_pose_batch(t[a:b], pose[a:b])
+        assert batch.malformed == live.malformed, cuts
+        a, b = live.series("vessel", "heave", now_s=40.0), batch.series("vessel", "heave", now_s=40.0)
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]), cuts

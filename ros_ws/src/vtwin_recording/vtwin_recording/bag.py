@@ -1613,7 +1613,9 @@ def _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged=0)
                     put_chunk(raw, idx, t0 if n else 0, t1 if n else 0, comp, compressed=cdata, crc=crc)
                     stats["bytes"] += used
                     stats["msgs"] += n
-                    if used < len(raw):
+                    if used < len(raw):  # a chunk without a CRC, damaged inside: its rest is lost
+                        stats["dropped"] += len(raw) - used
+                        stats["lost"] += lost(len(raw) - used)
                         notes.append(f"chunk at byte {pos}: {len(raw) - used} bytes after its last complete record")
                     pos = end
                     continue

@@ -82,7 +82,8 @@ def wetted_area(length: float, breadth: float, draft: float) -> float:
 
 def estimate_panels(length: float, breadth: float, draft: float, panel_size: float) -> int:
     """Panels the project's mesher puts on the wetted hull at ``panel_size`` (p x p/2 panels)."""
-    return int(math.ceil(wetted_area(length, breadth, draft) / (0.5 * panel_size ** 2)))
+    x = wetted_area(length, breadth, draft) / (0.5 * panel_size ** 2) if panel_size > 0 else math.inf
+    return int(math.ceil(x)) if math.isfinite(x) and x < 1e18 else 10**18  # 1e-300 m: "about 1e18" (was inf)
 
 
 def default_omega(length: float, breadth: float, draft: float, *, g: float, depth: float,

@@ -57,7 +57,11 @@ A sample more than ``max_gap_s`` after its stream's previous one is *held*, not 
 sample decides.  Later than the held one, the jump was real (a gap, counted), and the held sample goes
 in first; between the previous and the held one, the held sample was an outlier: dropped and counted
 as ``future_stamp``.  A genuine gap therefore costs one sample of delay, and a wrong stamp at most
-that sample.  The batch path (``add_*_batch``) applies the same rule (live equals replay).
+that sample.  A sample more than ``max_gap_s`` *before* its stream's previous one is held the same way as
+a possible clock restart (a replay started again, a logger rebooted): when the next sample continues from
+it (within ``max_gap_s`` after it), the stream restarted: its old samples are dropped (counted as
+``clock_restart``) and the stream goes on from the new time; otherwise the held sample is counted
+``non_monotonic``.  The batch path (``add_*_batch``) applies the same rules (live equals replay).
 
 Buffers: one per source, contiguous numpy arrays with amortised O(1) appends (the live samples
 are slid to the front, or the capacity doubled, when the end is reached; samples older than the
@@ -356,7 +360,8 @@ def weighted_rms(t, x, *, dt=None) -> float:
 class _Buffer:
     """Time-stamped samples of one source: ``t[start:end]``, ``v[start:end]`` (contiguous)."""
 
-    __slots__ = ("t", "v", "start", "end", "width", "last_t", "count", "horizon", "key", "held_t", "held_row")
+    __slots__ = ("t", "v", "start", "end", "width", "last_t", "count", "horizon", "key", "held_t", "held_row",
+                 "held_back")
 
     def __init__(self, width: int, horizon_s: float, key: str, capacity: int = 1024):
         self.t = np.empty(capacity)
@@ -368,8 +373,9 @@ class _Buffer:
         self.count = 0
         self.horizon = horizon_s
         self.key = key
-        self.held_t = None  # a sample far ahead of the previous one, waiting for the next (module docstring)
+        self.held_t = None  # a sample far ahead of (or behind) the previous one, waiting for the next
         self.held_row = None
+        self.held_back = False  # the held sample is behind: a possible clock restart (module docstring)
 
     def __len__(self):
         return self.end - self.start
@@ -422,6 +428,24 @@ class _Buffer:
         i = int(np.searchsorted(t, lo, "left"))
         j = int(np.searchsorted(t, hi, "right"))
         return t[i:j], self.v[self.start + i:self.start + j]
+
+
+def _unwrap_pose(buf: _Buffer, row):
+    """A pose row with roll and yaw unwrapped against the buffer's last sample (a quaternion gives (-pi, pi])."""
+    if buf.end > buf.start:
+        prev = buf.v[buf.end - 1]
+        x, y, z, r, p, w = row
+        return (x, y, z, _unwrap1(r, prev[3]), p, _unwrap1(w, prev[5]))
+    return tuple(row)
+
+
+def _unwrap_pose_rows(buf: _Buffer, vk: np.ndarray) -> np.ndarray:
+    """:func:`_unwrap_pose` of consecutive rows, continuing from the buffer's last sample."""
+    vk = vk.copy()
+    for c in (3, 5):
+        prev = buf.v[buf.end - 1, c] if buf.end > buf.start else vk[0, c]
+        vk[:, c] = np.unwrap(np.concatenate([[prev], vk[:, c]]))[1:]
+    return vk
 
 
 def central_rate(t, x) -> np.ndarray:
@@ -549,34 +573,74 @@ class MotionMonitor:
 
     # ------------------------------------------------------------------ live inputs (one sample)
     def _resolve_held(self, buf: _Buffer, t: float) -> None:
-        """The sample at ``t`` decides a held one: later, the jump was real (held sample appended, gap
-        counted); between the previous sample and it, the held one was an outlier (dropped, counted)."""
-        if buf.held_t is None:
+        """The sample at ``t`` decides a held one (module docstring): a real jump (held sample appended, gap
+        counted), an outlier (dropped, ``future_stamp``), a clock restart (old samples dropped, held sample
+        appended) or a late sample (``non_monotonic``)."""
+        h = buf.held_t
+        if h is None:
             return
-        if t > buf.held_t:
-            self._gap(buf.key)
-            buf.append(buf.held_t, buf.held_row)
+        if buf.held_back:
+            if h < t <= h + self._max_gap:
+                self._bad(buf.key, "clock_restart")
+                buf.start = buf.end
+                buf.last_t = -math.inf
+                buf.append(h, buf.held_row)
+            else:
+                self._bad(buf.key, "non_monotonic")
             buf.held_t = buf.held_row = None
-        elif buf.last_t < t < buf.held_t:
+            buf.held_back = False
+        elif t > h:
+            self._gap(buf.key)
+            buf.append(h, buf.held_row)
+            buf.held_t = buf.held_row = None
+        elif buf.last_t < t < h:
             self._bad(buf.key, "future_stamp")
             buf.held_t = buf.held_row = None
 
-    def _stamp_ok(self, buf: _Buffer, t: float) -> bool | None:
-        """True: append the sample; False: rejected (counted); None: hold it (far ahead of the previous)."""
+    def _stamp_ok(self, buf: _Buffer, t: float):
+        """True: append the sample; False: rejected (counted); "ahead" / "behind": hold it (more than
+        ``max_gap_s`` after / before the previous sample)."""
         self._resolve_held(buf, t)
         last = buf.last_t
-        if t <= last:
-            return self._bad(buf.key, "repeated_stamp" if t == last else "non_monotonic")
         if buf.held_t is not None and t == buf.held_t:
             return self._bad(buf.key, "repeated_stamp")
-        if t - last > self._max_gap and last != -math.inf:
-            return None
+        if t <= last:
+            if last - t > self._max_gap and buf.held_t is None:
+                return "behind"
+            return self._bad(buf.key, "repeated_stamp" if t == last else "non_monotonic")
+        if t - last > self._max_gap and last != -math.inf and buf.held_t is None:
+            return "ahead"
         return True
 
-    @staticmethod
-    def _hold(buf: _Buffer, t: float, row) -> bool:
-        buf.held_t, buf.held_row = t, tuple(row)
-        return False
+    def _seen_axes(self, point):
+        """``on_accept`` of an IMU: the force axes it measures are those it has given a number for."""
+        seen = self._imu_seen[point]
+
+        def mark(row):
+            for k in range(3):
+                if row[k] == row[k]:
+                    seen[k] = True
+        return mark
+
+    def _push(self, buf: _Buffer, t: float, row, prep=None, on_accept=None) -> bool:
+        """One valid sample through the stamp rules: appended (True), held or rejected (False).
+        ``prep(buf, row)``: the row as appended after the buffer's last one (unwrapping); ``on_accept(row)``:
+        called for a sample appended now."""
+        ok = self._stamp_ok(buf, t)
+        if ok is False:
+            return False
+        if ok == "behind":  # kept raw: if the stream restarted, nothing before it is its predecessor
+            buf.held_t, buf.held_row, buf.held_back = t, tuple(row), True
+            return False
+        if prep is not None:
+            row = prep(buf, row)
+        if ok == "ahead":
+            buf.held_t, buf.held_row, buf.held_back = t, tuple(row), False
+            return False
+        buf.append(t, row)
+        if on_accept is not None:
+            on_accept(row)
+        return True
 
     def add_pose(self, t_s, pose6, *, frame="world") -> bool:
         """One /vessel/pose sample: x, y, z (m), roll, pitch, yaw (rad) of the CoG from its mean.
@@ -600,17 +664,7 @@ class MotionMonitor:
         if s - s != 0.0:
             vals = (x, y, z, r, p, w)
             return self._bad("pose", "nan" if any(v != v for v in vals) else "inf")
-        ok = self._stamp_ok(buf, t)
-        if ok is False:
-            return False
-        if buf.end > buf.start:
-            prev = buf.v[buf.end - 1]
-            r = _unwrap1(r, prev[3])
-            w = _unwrap1(w, prev[5])
-        if ok is None:
-            return self._hold(buf, t, (x, y, z, r, p, w))
-        buf.append(t, (x, y, z, r, p, w))
-        return True
+        return self._push(buf, t, (x, y, z, r, p, w), _unwrap_pose)
 
     def add_twist(self, t_s, twist6, *, frame="world") -> bool:
         """One /vessel/twist sample: CoG velocity (m/s, world) and body rates p, q, r (rad/s)."""
@@ -628,11 +682,7 @@ class MotionMonitor:
         s = a + b + c + d + e + f
         if s - s != 0.0:
             return self._bad("twist", "nan" if any(v != v for v in (a, b, c, d, e, f)) else "inf")
-        ok = self._stamp_ok(buf, t)
-        if ok is not True:
-            return False if ok is False else self._hold(buf, t, (a, b, c, d, e, f))
-        buf.append(t, (a, b, c, d, e, f))
-        return True
+        return self._push(buf, t, (a, b, c, d, e, f))
 
     def add_imu(self, point, t_s, f3, w3=None, *, frame=None) -> bool:
         """One IMU sample of a named point: specific force (m/s^2, body axes, gravity included).
@@ -668,18 +718,7 @@ class MotionMonitor:
                 return self._bad(key, "inf")
             if all(v != v for v in vals):
                 return self._bad(key, "nan")
-        ok = self._stamp_ok(buf, t)
-        if ok is not True:
-            return False if ok is False else self._hold(buf, t, (fx, fy, fz))
-        seen = self._imu_seen[point]
-        if partial:
-            for k, v in enumerate((fx, fy, fz)):
-                if v == v:
-                    seen[k] = True
-        elif not (seen[0] and seen[1] and seen[2]):
-            seen[0] = seen[1] = seen[2] = True
-        buf.append(t, (fx, fy, fz))
-        return True
+        return self._push(buf, t, (fx, fy, fz), on_accept=self._seen_axes(point))
 
     def add_probe(self, probe, t_s, xy, eta, *, frame="world") -> bool:
         """One wave-probe sample: position (x, y) relative to the mean CoG (m, world) and elevation (m)."""
@@ -702,12 +741,7 @@ class MotionMonitor:
         buf = self._probe_buffer(probe)
         if buf is None:
             return self._bad(key, "bad_shape")
-        ok = self._stamp_ok(buf, t)
-        if ok is not True:
-            return False if ok is False else self._hold(buf, t, (e,))
-        buf.append(t, (e,))
-        self._probe_xy[probe] = (px, py)
-        return True
+        return self._push(buf, t, (e,), on_accept=lambda row: self._probe_xy.__setitem__(probe, (px, py)))
 
     def add_relative(self, point, t_s, rel_m, *, frame="world") -> bool:
         """One relative wave elevation sample at a watch point (m, positive: water towards the point);
@@ -725,11 +759,7 @@ class MotionMonitor:
             return self._bad(buf.key, "bad_stamp")
         if r - r != 0.0:
             return self._bad(buf.key, "nan" if r != r else "inf")
-        ok = self._stamp_ok(buf, t)
-        if ok is not True:
-            return False if ok is False else self._hold(buf, t, (r,))
-        buf.append(t, (r,))
-        return True
+        return self._push(buf, t, (r,))
 
     def add_relative_batch(self, point, t, rel) -> int:
         """Many relative wave elevation samples at a watch point: ``t`` (n,) s, ``rel`` (n,) m."""
@@ -742,7 +772,7 @@ class MotionMonitor:
         if r is None:
             return 0
         tt, v, ok = r
-        return self._admitted(buf, buf.key, tt, ok, v)[1]
+        return self._admit_rows(buf, buf.key, tt, v, ok)
 
     def _probe_buffer(self, probe):
         buf = self._probes.get(probe)
@@ -778,72 +808,45 @@ class MotionMonitor:
                 self._gap(key, ng)
         return keep
 
-    def _admit(self, buf: _Buffer, key: str, t: np.ndarray, ok: np.ndarray):
-        """The live rule (:meth:`_stamp_ok`, held samples included) on a batch: (indices of the samples to
-        append in order, prepend the buffer's held sample first?, index of a sample to hold at the end or None).
+    def _first_irregular(self, buf: _Buffer, t: np.ndarray, ok: np.ndarray) -> int | None:
+        """Index of the first valid sample a step of more than ``max_gap_s`` (forward or back) separates from
+        the running maximum before it: where the vectorised path must hand over to :meth:`_push`."""
+        idx = np.flatnonzero(ok)
+        tv = t[idx]
+        prev = np.maximum.accumulate(np.concatenate([[buf.last_t], tv]))[:-1]
+        fin = prev != -math.inf
+        bad = fin & (np.abs(tv - prev) > self._max_gap)
+        return int(idx[np.argmax(bad)]) if bad.any() else None
 
-        Vectorised (:meth:`_accept`) unless a sample is held or a step exceeds ``max_gap_s``; then sample by
-        sample, with the counts the live path makes."""
-        if buf.held_t is None:
-            tv = t[ok]
-            prev = np.maximum.accumulate(np.concatenate([[buf.last_t], tv]))[:-1]
-            if not np.any((tv > prev) & (tv - prev > self._max_gap) & (prev != -math.inf)):
-                return np.flatnonzero(self._accept(buf, key, t, ok)), False, None
-        last, held_t, held_i = buf.last_t, buf.held_t, (-1 if buf.held_t is not None else None)
-        keep, pre = [], False
-        for i in np.flatnonzero(ok):
-            ti = float(t[i])
-            if held_i is not None:
-                if ti > held_t:  # the jump was real
-                    self._gap(key)
-                    if held_i < 0:
-                        pre = True
-                    else:
-                        keep.append(held_i)
-                    last, held_t, held_i = held_t, None, None
-                elif last < ti < held_t:  # the held sample was an outlier
-                    self._bad(key, "future_stamp")
-                    held_t, held_i = None, None
-            if ti <= last:
-                self._bad(key, "repeated_stamp" if ti == last else "non_monotonic")
-            elif held_i is not None and ti == held_t:
-                self._bad(key, "repeated_stamp")
-            elif ti - last > self._max_gap and last != -math.inf:
-                held_t, held_i = ti, int(i)
-            else:
-                keep.append(int(i))
-                last = ti
-        if held_i is not None and held_i < 0:  # the buffer's held sample is still undecided
-            return np.asarray(keep, int), False, -1
-        return np.asarray(keep, int), pre, held_i
-
-    def _admitted(self, buf: _Buffer, key: str, t: np.ndarray, ok: np.ndarray, v: np.ndarray, process=None):
-        """Append the admitted samples of a batch (:meth:`_admit`) to ``buf``; ``process(rows, new)`` may change
-        the rows in order (``new``: mask of the rows that are the batch's own accepted samples) before they
-        are appended or held.  Returns (indices into the batch of its samples appended, samples appended: those
-        and a held sample of an earlier batch that this one confirmed)."""
-        idx, pre, hold = self._admit(buf, key, t, ok)
-        if hold == -1:  # the buffer's held sample still waits: nothing of this batch was held
-            hold = None
-        elif not pre:  # the buffer's held sample, if any, was an outlier: dropped (counted by _admit)
-            buf.held_t = buf.held_row = None
-        sel = idx if hold is None else np.append(idx, hold)
-        tk, vk = t[sel], v[sel]
-        new = np.ones(tk.shape[0], bool)
-        if hold is not None:
-            new[-1] = False
-        if pre:
-            tk = np.concatenate([[buf.held_t], tk])
-            vk = np.vstack([np.asarray(buf.held_row, float)[None, :], vk])
-            new = np.concatenate([[False], new])
-            buf.held_t = buf.held_row = None
-        if process is not None and tk.shape[0]:
-            vk = process(vk, new)
-        if hold is not None:
-            buf.held_t, buf.held_row = float(tk[-1]), tuple(vk[-1])
-            tk, vk = tk[:-1], vk[:-1]
-        buf.extend(tk, vk)
-        return idx, int(idx.size) + int(pre)
+    def _admit_rows(self, buf: _Buffer, key: str, t, v, ok, prep=None, on_accept=None, prep_vec=None,
+                    on_accept_vec=None) -> int:
+        """A validated batch through the live rules: vectorised where no sample is held and no step exceeds
+        ``max_gap_s``, sample by sample (:meth:`_push`) from there until nothing is held.  Returns the samples
+        appended (a held sample of an earlier batch that this one confirmed included)."""
+        n0, i, n = buf.count, 0, t.shape[0]
+        while i < n:
+            if buf.held_t is None:
+                j = self._first_irregular(buf, t[i:], ok[i:])
+                end = n if j is None else i + j
+                if end > i:
+                    keep = self._accept(buf, key, t[i:end], ok[i:end])
+                    tk, vk = t[i:end][keep], v[i:end][keep]
+                    if tk.shape[0]:
+                        if prep_vec is not None:
+                            vk = prep_vec(buf, vk)
+                        buf.extend(tk, vk)
+                        if on_accept_vec is not None:
+                            on_accept_vec(np.flatnonzero(keep) + i, vk)
+                i = end
+            while i < n:
+                if ok[i]:
+                    self._push(buf, float(t[i]), v[i], prep, (lambda row, k=i: on_accept_vec(np.array([k]),
+                                                                                             np.asarray(row)[None, :]))
+                               if on_accept_vec is not None else None)
+                i += 1
+                if buf.held_t is None:
+                    break
+        return buf.count - n0
 
     def _batch_values(self, key, t, vals, width, *, allow_partial_nan=False, frame_ok=True, extra=None):
         """Shared validation of a batch: returns (t, vals, ok) or None when the whole batch is rejected."""
@@ -882,15 +885,7 @@ class MotionMonitor:
         if r is None:
             return 0
         t, v, ok = r
-        buf = self._pose
-
-        def unwrap(vk, new):
-            vk = vk.copy()
-            for c in (3, 5):  # unwrap roll and yaw, continuing from the last buffered sample
-                prev = buf.v[buf.end - 1, c] if buf.end > buf.start else vk[0, c]
-                vk[:, c] = np.unwrap(np.concatenate([[prev], vk[:, c]]))[1:]
-            return vk
-        return self._admitted(buf, "pose", t, ok, v, unwrap)[1]
+        return self._admit_rows(self._pose, "pose", t, v, ok, prep=_unwrap_pose, prep_vec=_unwrap_pose_rows)
 
     def add_twist_batch(self, t, twist, *, frame="world") -> int:
         """Many /vessel/twist samples: ``t`` (n,), ``twist`` (n, 6); see :meth:`add_twist`."""
@@ -898,7 +893,7 @@ class MotionMonitor:
         if r is None:
             return 0
         t, v, ok = r
-        return self._admitted(self._twist, "twist", t, ok, v)[1]
+        return self._admit_rows(self._twist, "twist", t, v, ok)
 
     def add_imu_batch(self, point, t, f, w=None, *, frame=None) -> int:
         """Many IMU samples of one point: ``t`` (n,), ``f`` (n, 3) specific force, ``w`` (n, 3) rates."""
@@ -922,13 +917,11 @@ class MotionMonitor:
         t, v, ok = r
         seen = self._imu_seen[point]
 
-        def mark_seen(vk, new):  # the axes measured, from the samples accepted now (as the live path)
-            if new.any():
-                fin = np.isfinite(vk[new]).any(axis=0)
-                for k in range(3):
-                    seen[k] = seen[k] or bool(fin[k])
-            return vk
-        return self._admitted(buf, buf.key, t, ok, v, mark_seen)[1]
+        def mark_seen(idx, vk):  # the axes measured, from the samples accepted now (as the live path)
+            fin = np.isfinite(vk).any(axis=0)
+            for k in range(3):
+                seen[k] = seen[k] or bool(fin[k])
+        return self._admit_rows(buf, buf.key, t, v, ok, on_accept_vec=mark_seen)
 
     def add_probe_batch(self, probe, t, xy, eta, *, frame="world") -> int:
         """Many wave-probe samples: ``t`` (n,), ``xy`` (2,) or (n, 2) m, ``eta`` (n,) m."""
@@ -947,10 +940,10 @@ class MotionMonitor:
         if r is None:
             return 0
         t, v, ok = r
-        idx, n = self._admitted(buf, key, t, ok, v)
-        if idx.size:  # the position of the newest sample appended
-            self._probe_xy[probe] = tuple(xy[idx[-1]])
-        return n
+
+        def position(idx, vk):  # the position of the newest sample appended
+            self._probe_xy[probe] = tuple(float(c) for c in xy[idx[-1]])
+        return self._admit_rows(buf, key, t, v, ok, on_accept_vec=position)
 
     def add_many(self, *, pose=None, twist=None, imu=None, probes=None, relative=None) -> dict:
         """Several sources at once, in the layout of ``vtwin_recording.recording.Recording``.
