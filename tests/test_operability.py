@@ -338,4 +338,4 @@ def test_cli_operability(capsys, tmp_path):
     text = capsys.readouterr().out
     assert "roll_only" in text and "roll_rms@vessel" in text
     assert main(["operability", "wtiv", "--hs-m", "-1", "--tp-s", "9"]) == 2
-    assert "hs_m > 0" in capsys.readouterr().err
+    assert "argument --hs-m: -1 is outside (0, 20]" in capsys.readouterr().err

@@ -573,7 +573,7 @@ NUMBER_BOUNDS = {
     "--hs-max-m": (0.0, RANGES["hs_m"][1], "upper end of the Hs search, m", True),
     "--duration-s": (0.0, 86400.0, "simulated duration, s (at most a day per run)", True),
     "up --duration-s": (0.0, 1e7, "simulated duration, s (0: until Ctrl-C)", False),
-    "--dt-s": (0.0, 1.0, "time step, s", True),
+    "--dt-s": (0.0, 60.0, "time step, s (the twin checks it against the natural periods)", True),
     "--ramp-s": (0.0, 3600.0, "wave ramp-in, s", False),
     "--skip-s": (0.0, 1e6, "start-up left out, s", False),
     "--initial-deg": (-60.0, 60.0, "initial angle, deg", False),
@@ -796,7 +796,10 @@ def main(argv=None, *, recording_sink=None) -> int:
     """The core's commands.  ``recording_sink``: the adapter's recording writer for ``simulate --out``
     (``vtwin_recording.twin_recording.recording_sink``), given by the command line at the top
     (:mod:`vtwin_bringup.cli`): the core imports no adapter package."""
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:  # a usage error (2, printed by argparse) or --help (0): a code, as for every error
+        return int(e.code or 0) if isinstance(e.code, (int, type(None))) else 2
     args.recording_sink = recording_sink
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="vtwin: %(levelname)s: %(message)s")
