@@ -182,3 +182,16 @@ def test_docs_architecture_lists_every_core_module_in_its_layer():
         listed = set(re.findall(r"^\| `([\w.]+)` \|", sec.split("\n## ")[0], flags=re.M))
         here = {m for m in mods if core_layer_of(m) == layer}
         assert listed == here, (layer, sorted(here - listed), sorted(listed - here))
+
+
+def test_no_private_name_is_imported_across_modules():
+    """A name starting with _ is its module's own: no module of the six packages imports one from another
+    (issue 15; the tests may)."""
+    bad = []
+    for pkg in PACKAGES:
+        for m, f in _modules(pkg).items():
+            for n in ast.walk(ast.parse(f.read_text())):
+                if isinstance(n, ast.ImportFrom) and n.module and n.module.split(".")[0] in PACKAGES:
+                    bad += [f"{m}:{n.lineno} {n.module}.{a.name}" for a in n.names
+                            if a.name.startswith("_") and not a.name.startswith("__")]
+    assert bad == []
