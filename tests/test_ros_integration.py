@@ -487,6 +487,68 @@ def test_one_future_stamped_sample_does_not_blind_the_monitor(env, probe, tmp_pa
         assert mon.stop() == 0, mon.text()[-3000:]
 
 
+def test_a_replay_started_again_is_followed(env, probe, tmp_path):
+    """Fault injection (issue 16, item 3): the stamps of every stream go back to the start (a replay loop, a
+    logger restarted). The core follows each stream's restart (clock_restart) and the node evaluates from the
+    new time; before, every later sample was refused as non-monotonic and the statuses stayed STALE."""
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import Imu
+    from std_msgs.msg import String
+    from vessel_sim.ros_common import DATA, LATCHED
+    from vtwin.hydro.vessel import load_vessel
+
+    mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 10.0, "operability": False}, env,
+                      tmp_path / "monitor.log")
+    try:
+        assert mon.wait_for("ready:", 60), mon.text()
+        desc = probe.create_publisher(String, "/vessel/description", LATCHED)
+        pose = probe.create_publisher(PoseStamped, "/vessel/pose", DATA)
+        imu = probe.create_publisher(Imu, "/vessel/points/P1_main_crane_rest/imu", DATA)
+        desc.publish(String(data=load_vessel("wtiv").text))
+        assert spin_until(probe, lambda: pose.get_subscription_count() > 0 and imu.get_subscription_count() > 0, 20)
+        spin_until(probe, lambda: False, 1.0)
+        t0 = float(int(time.time()))
+
+        def stamp(msg, t):
+            msg.header.stamp.sec = int(t)
+            msg.header.stamp.nanosec = int(round((t % 1) * 1e9))
+
+        def publish_run(n):
+            for i in range(n):
+                t = t0 + 0.05 * i
+                m = PoseStamped()
+                m.header.frame_id = "world"
+                stamp(m, t)
+                m.pose.orientation.w = 1.0
+                m.pose.position.z = 0.2 * math.sin(t)
+                pose.publish(m)
+                k = Imu()
+                k.header.frame_id = "P1_main_crane_rest"
+                stamp(k, t)
+                k.linear_acceleration.z = 9.81 + 0.05 * math.sin(t)
+                imu.publish(k)
+                spin_until(probe, lambda: False, 0.05)
+        publish_run(200)  # 10 s
+        first = len(probe.diag)
+        publish_run(240)  # the same clock again, 12 s
+        spin_until(probe, lambda: False, 1.0)
+        again = []
+        for d in probe.diag[first:]:
+            st = {x.name: x for x in d.status}
+            t = d.header.stamp.sec + 1e-9 * d.header.stamp.nanosec
+            if "motion_monitor/input" in st and t0 + 5.0 < t <= t0 + 11.9:
+                again.append((t - t0, st))
+        assert len(again) >= 4, [round(d.header.stamp.sec - t0, 1) for d in probe.diag[first:]][-20:]
+        for t, st in again:  # the second run is evaluated on its own (restarted) clock, fresh
+            p1 = [x for name, x in st.items() if name.endswith("/P1_main_crane_rest")]
+            assert p1 and all(x.level != 3 for x in p1), (t, [(x.name, x.level, x.message) for x in p1][:3])
+        inp = _values(again[-1][1]["motion_monitor/input"])
+        assert int(inp.get("malformed_imu/P1_main_crane_rest_clock_restart", 0)) == 1, inp
+        assert int(inp.get("malformed_pose_clock_restart", 0)) == 1, inp
+    finally:
+        assert mon.stop() == 0, mon.text()[-3000:]
+
+
 def test_monitor_goes_stale_when_input_stops(env, probe, tmp_path):
     """Data, then silence: statuses become STALE instead of a stale OK."""
     mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 20.0, "use_sim_time": True, "stale_wall_s": 2.0,

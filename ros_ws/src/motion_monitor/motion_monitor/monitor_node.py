@@ -316,6 +316,14 @@ class MotionMonitorNode(Node):
                 return
             times = [self.last_eval_t]
         else:
+            if math.isfinite(self.last_eval_t) and now < self.last_eval_t - max(2.0 * period, 1.0):
+                # the data clock went back (a replay started again, a logger restarted: the core follows each
+                # stream's restart, vtwin.ops.monitor): evaluate from the new time instead of waiting until it
+                # passes the old one
+                self.get_logger().warning(f"data clock went back from {self.last_eval_t:.3f} s to {now:.3f} s: "
+                                          "evaluations restart")
+                self.last_eval_t = -math.inf
+                self._count("monitor", "clock_restart")
             k = math.floor(now / period + 1e-9)
             if math.isfinite(self.last_eval_t) and k * period > self.last_eval_t + 1e-9:
                 # every boundary passed since the last evaluation, in order (at most MAX_CATCH_UP)
