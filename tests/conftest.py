@@ -40,3 +40,33 @@ def write_vessel(tmp_path):
         p.write_text(yaml.safe_dump(doc, sort_keys=False))
         return p
     return _write
+
+
+@pytest.fixture
+def figures(request):
+    """Figures a test measured (probes tried, what was kept, what was lost), for docs/reliability.md.
+
+    ``figures["name"] = value`` in a test; with ``VTWIN_FIGURES_DIR`` set, they are written to
+    ``<dir>/<test id>.json`` when the test passes (``scripts/reliability_page.py`` runs the tests so and
+    writes the page).  Without it nothing is written."""
+    import json
+    import os
+
+    rec: dict = {}
+    yield rec
+    out = os.environ.get("VTWIN_FIGURES_DIR")
+    if out and rec:
+        rep = getattr(request.node, "rep_call", None)
+        if rep is not None and rep.passed:
+            name = request.node.nodeid.split("::", 1)[1].replace("/", "_")
+            Path(out).mkdir(parents=True, exist_ok=True)
+            (Path(out) / f"{name}.json").write_text(json.dumps({"test": request.node.nodeid, **rec}, indent=1,
+                                                                default=str))
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    rep = outcome.get_result()
+    if rep.when == "call":
+        item.rep_call = rep

@@ -308,7 +308,7 @@ def _data_expected(k):
     return [(1_000_000 + 1000 * i, R._pack_string(f"message {i:09d}")) for i in range(k)]
 
 
-def test_sigkill_loses_at_most_the_unwritten_chunk(tmp_path):
+def test_sigkill_loses_at_most_the_unwritten_chunk(tmp_path, figures):
     path, side, counter = tmp_path / "killed", tmp_path / "flushed.txt", tmp_path / "accepted.bin"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if "ros_ws" in p))
     child = subprocess.Popen([sys.executable, "-c", _CHILD, str(path), str(side), str(counter)], env=env,
@@ -359,6 +359,9 @@ def test_sigkill_loses_at_most_the_unwritten_chunk(tmp_path):
     # the kill lost at most the chunk being filled: 16 KiB of records (the message being written when the kill
     # came may be on disk without having been counted as accepted)
     assert accepted - 16384 // _CHILD_RECORD - 1 <= k <= accepted + 1
+    figures.update(probe="kill -9 of a bag writer at an arbitrary point", accepted=accepted, kept=k,
+                   lost=max(accepted - k, 0), bound="the chunk being filled (16 KiB of records)",
+                   note="kept can exceed accepted by the message being written when the kill came")
     m = _meta(out)
     # metadata.yaml is regenerated unless it already matched the files (kill right after a metadata write)
     assert m["custom_data"] == ({"complete": "false", "repaired": "true"} if rep.metadata_rewritten
@@ -602,7 +605,7 @@ def _closed_bag(path, n=3000, compression="zstd"):
     return f
 
 
-def test_repair_recovers_a_bag_whose_first_bytes_are_damaged(tmp_path):
+def test_repair_recovers_a_bag_whose_first_bytes_are_damaged(tmp_path, figures):
     """The issue's probe: four 0xff bytes over the MCAP magic. It used to delete the file and report
     "0 messages kept, about 0 lost"; every message is recoverable."""
     f = _closed_bag(tmp_path / "rec")
@@ -617,10 +620,12 @@ def test_repair_recovers_a_bag_whose_first_bytes_are_damaged(tmp_path):
     assert got[DATA] == _data_expected(3000) and counts[T.DESCRIPTION] == 1
     assert rep.messages_kept == rep.verified_messages == 3001 and rep.messages_lost_estimate == 0
     assert "damaged MCAP magic" in str(rep) and "the original is unchanged" in str(rep)
+    figures.update(probe="bag repair: 4 bytes 0xff over the MCAP magic", written=3001, kept=rep.messages_kept,
+                   lost_estimate=rep.messages_lost_estimate, original_changed=False)
 
 
 @pytest.mark.parametrize("where", ["middle", "header"])
-def test_repair_verifies_what_it_keeps_after_flipped_bytes(tmp_path, where):
+def test_repair_verifies_what_it_keeps_after_flipped_bytes(tmp_path, where, figures):
     """200 flipped bytes in the middle of a closed bag, or one flipped byte of its header record: the
     repair used to say "kept, 0 lost" and every reader then failed. The copy is read back message by message;
     what was lost is counted, the rest is a verified subset of what was written."""
@@ -638,6 +643,9 @@ def test_repair_verifies_what_it_keeps_after_flipped_bytes(tmp_path, where):
     want = dict(_data_expected(3000))
     assert all(want.get(t) == d for t, d in got[DATA])  # nothing kept that was not written
     assert rep.verified_messages == rep.messages_kept == len(got[DATA]) + counts.get(T.DESCRIPTION, 0)
+    figures.update(probe=f"bag repair: {span} flipped byte(s) in the {where}", written=3001,
+                   kept=rep.messages_kept, lost=3001 - rep.messages_kept, lost_estimate=rep.messages_lost_estimate,
+                   read_back=rep.verified_messages, original_changed=False)
     if where == "middle":  # one or two 8 KiB chunks fail their CRC: dropped, counted, the rest kept
         assert 3000 - 400 < len(got[DATA]) < 3000 and rep.messages_lost_estimate > 0
         assert "failing its size/CRC check" in str(rep) or "damaged" in str(rep)

@@ -58,7 +58,7 @@ def _mutate_text(text: str, rng) -> str:
     return "\n".join(lines)
 
 
-def test_fuzz_vessel_loader(tmp_path):
+def test_fuzz_vessel_loader(tmp_path, figures):
     """300 damaged copies of the WTIV vessel file: each loads or raises the project's error, in < 5 s."""
     rng = np.random.default_rng(16)
     text = load_vessel("wtiv").text
@@ -75,10 +75,12 @@ def test_fuzz_vessel_loader(tmp_path):
             outcomes["refused"] += 1
         assert time.perf_counter() - t0 < 5.0, f.read_text()[:500]
         assert _digest(f) == before
+    figures.update(probe="vessel files (WTIV file, one random damage each)", tried=300, **outcomes,
+                   other_exceptions=0, inputs_changed=0)
     assert outcomes["refused"] >= 50 and outcomes["loaded"] >= 10, outcomes
 
 
-def test_fuzz_vessel_loader_then_model(tmp_path):
+def test_fuzz_vessel_loader_then_model(tmp_path, figures):
     """40 damaged copies that still load: the model (hydrostatics, mass, stability) builds or refuses."""
     from vtwin.hydro.model import build_model
 
@@ -101,6 +103,8 @@ def test_fuzz_vessel_loader_then_model(tmp_path):
         except VtwinError:
             refused += 1
         assert time.perf_counter() - t0 < 20.0
+    figures.update(probe="damaged vessel files that load: model built (hydrostatics, stability)", tried=40,
+                   built=built, refused=refused, other_exceptions=0)
     assert built + refused == 40 and built >= 5, (built, refused)
 
 
@@ -144,7 +148,7 @@ def _damaged_copy(src, dst, rng):
     return dst
 
 
-def test_fuzz_recording_reader_and_bag_repair(tmp_path, small_recording):
+def test_fuzz_recording_reader_and_bag_repair(tmp_path, small_recording, figures):
     """40 damaged copies of a recording: read_recording reads or refuses with RecordingError; bag repair
     writes a copy it has read back, or refuses; neither changes the damaged input."""
     from vtwin.base.errors import RecordingError
@@ -166,11 +170,14 @@ def test_fuzz_recording_reader_and_bag_repair(tmp_path, small_recording):
             try:
                 read_recording(d)
                 tally["read"] += 1
+                readable = True
             except RecordingError:
                 tally["read_refused"] += 1
+                readable = False
             try:
                 rep = repair(d)
                 if rep.output is None:
+                    assert readable, k  # "nothing to repair" only for a bag that reads as it is (item 4)
                     tally["nothing_to_repair"] += 1
                 else:
                     tally["repaired"] += 1
@@ -178,10 +185,12 @@ def test_fuzz_recording_reader_and_bag_repair(tmp_path, small_recording):
             except RecordingError:
                 tally["repair_refused"] += 1
         assert {p.name: _digest(p) for p in d.iterdir()} == before, k
-    assert tally["repaired"] >= 10, tally
+    figures.update(probe="damaged recordings (flipped bytes, cuts, zeroed blocks, damaged metadata.yaml)", tried=40,
+                   messages_written=n_total, **tally, inputs_changed=0)
+    assert tally["repaired"] >= 10 and tally["repair_refused"] <= 2, tally
 
 
-def test_fuzz_monitor_handlers(tmp_path):
+def test_fuzz_monitor_handlers(tmp_path, figures):
     """20,000 random samples (stamps and values from normal to NaN, inf, 1e300, wrong shapes and frames)
     through every handler, then evaluations: nothing raises; every sample is accepted or counted."""
     from vtwin.ops.criteria import load_criteria
@@ -221,10 +230,15 @@ def test_fuzz_monitor_handlers(tmp_path):
             t = 0.0
     rep = mon.evaluate(t)
     counted = sum(n for d in rep.malformed.values() for n in d.values())
+    figures.update(probe="random samples into the monitor's handlers (NaN, inf, 1e300, wrong shapes, frames, "
+                         "points, stamps back, 100 s ahead, NaN stamps)", tried=20000, accepted=accepted,
+                   rejected_and_counted=counted, by_reason={r: sum(d.get(r, 0) for d in rep.malformed.values())
+                                                            for r in sorted({r for d in rep.malformed.values() for r in d})},
+                   exceptions=0)
     assert accepted + counted <= 20000 and accepted > 5000 and counted > 100, (accepted, counted)
 
 
-def test_fuzz_numeric_arguments():
+def test_fuzz_numeric_arguments(figures):
     """Every numeric option of every core command, given 17 kinds of hostile value: parsed to a finite
     number inside its bounds, or refused with exit 2 (argparse)."""
     import argparse
@@ -257,4 +271,6 @@ def test_fuzz_numeric_arguments():
                     assert isinstance(x, (int, float)) and (math.isfinite(x) or (b and math.isinf(b[1]))), argv
                     if b:
                         assert b[0] <= x <= b[1], (argv, x, b)
+    figures.update(probe="hostile values for every numeric option of every core command", tried=tried,
+                   refused_exit_2=refused, accepted_in_bounds=tried - refused)
     assert tried > 300 and refused > 100, (tried, refused)

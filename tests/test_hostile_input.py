@@ -42,7 +42,7 @@ def wtiv_text():
 
 
 @pytest.mark.parametrize("what", ["directory", "deep", "binary", "duplicate"])
-def test_unreadable_vessel_files_give_one_line(tmp_path, capsys, what, wtiv_text):
+def test_unreadable_vessel_files_give_one_line(tmp_path, capsys, what, wtiv_text, figures):
     """A directory given as the vessel file (was IsADirectoryError), YAML nested 5000 deep (RecursionError),
     a binary file (a utf-8 error that did not name the file), a key given twice (the last silently won)."""
     f = tmp_path / "v.yaml"
@@ -57,7 +57,8 @@ def test_unreadable_vessel_files_give_one_line(tmp_path, capsys, what, wtiv_text
     code, _, err = _run(capsys, ["rao", str(f), "--heading-deg", "90"])
     needle = {"directory": "is a directory", "deep": "nested too deeply", "binary": "not UTF-8",
               "duplicate": "duplicate key 'name'"}[what]
-    _one_line_error(code, err, str(f), needle)
+    figures.update(probe=f"vessel file: {what}", exit=code,
+                   line=_one_line_error(code, err, str(f), needle).replace(str(tmp_path), "<dir>"))
 
 
 @pytest.mark.parametrize("argv, option", [
@@ -73,10 +74,11 @@ def test_unreadable_vessel_files_give_one_line(tmp_path, capsys, what, wtiv_text
     (["monitor-offline", "x", "--window-s", "1"], "--window-s"),
     (["exceedance", "x", "--tail-fraction", "2"], "--tail-fraction"),
 ])
-def test_numeric_arguments_are_bounded_before_anything_runs(capsys, argv, option):
+def test_numeric_arguments_are_bounded_before_anything_runs(capsys, argv, option, figures):
     code, _, err = _run(capsys, argv)
     last = _one_line_error(code, err, option)
     assert "outside" in last or "not a" in last
+    figures.update(probe="vtwin " + " ".join(argv), exit=code, line=last)
 
 
 def test_every_numeric_option_of_every_command_is_checked():
@@ -98,7 +100,7 @@ def test_every_numeric_option_of_every_command_is_checked():
 
 
 def test_a_vessel_with_negative_gm_is_refused_for_dynamics_and_reported_by_hydrostatics(tmp_path, capsys,
-                                                                                      wtiv_text):
+                                                                                      wtiv_text, figures):
     """KG 500 m on a 10 m deep hull: hydrostatics used to fail with scipy's "f(a) and f(b) must have
     different signs"; it now gives the (negative) GM and GZ; a response is refused with the reason."""
     f = tmp_path / "high_kg.yaml"
@@ -109,7 +111,9 @@ def test_a_vessel_with_negative_gm_is_refused_for_dynamics_and_reported_by_hydro
     gz30 = float(out.strip().splitlines()[-1].split("GZ")[1].split()[0])
     assert gm < -400 and gz30 < -200
     code, _, err = _run(capsys, ["rao", str(f), "--heading-deg", "90"])
-    _one_line_error(code, err, "loading.cog_m", "unstable in roll")
+    figures.update(probe="vessel file with KG 500 m on a 10 m deep hull: rao", exit=code,
+                   line=_one_line_error(code, err, "loading.cog_m", "unstable in roll").replace(str(tmp_path), "<dir>"),
+                   hydrostatics_gm_t_m=gm)
 
 
 def _killed_recording(path, n=400):

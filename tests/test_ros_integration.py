@@ -175,7 +175,7 @@ def test_recorder_bag_read_back_with_rosbags(env, tmp_path):
         assert np.all(np.isfinite(r)) and np.std(r) > 0.05, (w, np.std(r))
 
 
-def test_recorder_survives_sigkill(env, tmp_path):
+def test_recorder_survives_sigkill(env, tmp_path, figures):
     """kill -9 of the recorder mid-run leaves a bag that opens and holds the data up to the last chunk."""
     from vtwin_recording.bag import repair
     from vtwin_recording.recording import read_recording
@@ -206,6 +206,9 @@ def test_recorder_survives_sigkill(env, tmp_path):
     assert t.size >= published - 2.5 * RTF_KILL * RATE_HZ - 10, (t.size, published, str(report))
     assert t.size <= published + 10
     assert r.vessel_yaml and "wtiv" in r.vessel_yaml
+    figures.update(probe="kill -9 of the recorder node mid-run, then bag repair", published_samples=round(published),
+                   kept_samples=int(t.size), lost_s=round(max(published - t.size, 0) / RATE_HZ, 2),
+                   gap_free=True, bound_s=2.5 * RTF_KILL)
 
 
 def test_monitor_holds_samples_that_arrive_before_the_description(env):
@@ -424,7 +427,7 @@ def test_monitor_survives_malformed_messages(env, probe, tmp_path):
         assert mon.stop() == 0, mon.text()[-3000:]
 
 
-def test_one_future_stamped_sample_does_not_blind_the_monitor(env, probe, tmp_path):
+def test_one_future_stamped_sample_does_not_blind_the_monitor(env, probe, tmp_path, figures):
     """The issue-16 probe: one Imu on P1 stamped 100 s ahead. The node used to move its data clock there,
     turn every status STALE for the rest of the run and refuse P1's good samples as non-monotonic. Now the
     sample is dropped as future_stamp and the evaluations carry on with every stream."""
@@ -483,11 +486,13 @@ def test_one_future_stamped_sample_does_not_blind_the_monitor(env, probe, tmp_pa
         assert int(inp.get("malformed_imu/P1_main_crane_rest_future_stamp", 0)) == 1, inp
         assert not any("non_monotonic" in k for k in inp), inp
         assert max(t for t, _ in evaluations()) < t0 + 0.05 * n + 5.0  # the clock never jumped 100 s ahead
+        figures.update(probe="one Imu stamped 100 s ahead, live node", evaluations_after=len(ev),
+                       stale_p1_statuses=0, rejected_as="future_stamp (1)", good_samples_refused=0)
     finally:
         assert mon.stop() == 0, mon.text()[-3000:]
 
 
-def test_a_replay_started_again_is_followed(env, probe, tmp_path):
+def test_a_replay_started_again_is_followed(env, probe, tmp_path, figures):
     """Fault injection (issue 16, item 3): the stamps of every stream go back to the start (a replay loop, a
     logger restarted). The core follows each stream's restart (clock_restart) and the node evaluates from the
     new time; before, every later sample was refused as non-monotonic and the statuses stayed STALE."""
@@ -545,11 +550,14 @@ def test_a_replay_started_again_is_followed(env, probe, tmp_path):
         inp = _values(again[-1][1]["motion_monitor/input"])
         assert int(inp.get("malformed_imu/P1_main_crane_rest_clock_restart", 0)) == 1, inp
         assert int(inp.get("malformed_pose_clock_restart", 0)) == 1, inp
+        figures.update(probe="every stream's clock back to the start (replay loop), live node",
+                       evaluations_in_second_run=len(again), stale_p1_statuses=0,
+                       restarts_followed="pose, imu/P1 (clock_restart 1 each)")
     finally:
         assert mon.stop() == 0, mon.text()[-3000:]
 
 
-def test_monitor_goes_stale_when_input_stops(env, probe, tmp_path):
+def test_monitor_goes_stale_when_input_stops(env, probe, tmp_path, figures):
     """Data, then silence: statuses become STALE instead of a stale OK."""
     mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 20.0, "use_sim_time": True, "stale_wall_s": 2.0,
                                                      "operability": False}, env, tmp_path / "monitor.log")
@@ -562,6 +570,8 @@ def test_monitor_goes_stale_when_input_stops(env, probe, tmp_path):
         sim.proc.wait(60)
         assert spin_until(probe, lambda: _levels(probe.diag[-1]).get(name) == 3, 20), _levels(probe.diag[-1])
         assert all(v == 3 for k, v in _levels(probe.diag[-1]).items() if k != "motion_monitor/input")
+        figures.update(probe="the simulator stops (a stream that stops), live node",
+                       statuses_stale_after=len(_levels(probe.diag[-1])) - 1, stale_ok=0)
     finally:
         sim.stop()
         mon.stop()

@@ -1327,9 +1327,10 @@ class FileRepair:
     status_before : str
         :class:`FileCheck` status of the original.
     action : str
-        ``copied`` (closed cleanly and every chunk verified: copied byte for byte), ``rewritten`` (its
-        recoverable records written to a new file), or ``skipped`` (nothing recoverable, or a split opened
-        just before the kill that holds no message).
+        ``copied`` (closed cleanly, every chunk verified and its summary read back: copied byte for byte),
+        ``rewritten`` (its recoverable records written to a new file), ``skipped`` (nothing recoverable, or
+        a split opened just before the kill that holds no message), or ``checked`` (the bag needed no
+        repair: nothing written).
     messages_kept : int
         Messages in the repaired copy of the file.
     messages_salvaged : int
@@ -1340,6 +1341,8 @@ class FileRepair:
     bytes_dropped : int
         Bytes of records that were incomplete, failed their CRC or could not be parsed.
     detail : str
+    defects : int
+        Defects found (each one of the notes in ``detail``): 0 for a file whose every record checked.
     """
 
     path: str
@@ -1350,6 +1353,7 @@ class FileRepair:
     messages_lost_estimate: int
     bytes_dropped: int
     detail: str
+    defects: int = 0
 
 
 @dataclass(frozen=True)
@@ -1547,6 +1551,58 @@ def _rewrite_file(src: Path, dst: Path) -> tuple[FileRepair, dict | None]:
         data.close()
 
 
+def _decodable_messages(raw, types: dict, topics: dict, t_range: tuple | None = None):
+    """The records of a chunk's data whose messages deserialise as their channel's type (rosbags typestore),
+    re-indexed: (raw, index, t_min, t_max, messages, messages dropped).  For data no CRC protects: a chunk
+    written without one, a partial chunk, messages outside chunks.  ``t_range``: the chunk header's (t0, t1);
+    when most messages lie inside it, one outside has a damaged log time and is dropped too."""
+    ts = typestore()
+    if t_range is not None:
+        times = []
+        q = 0
+        while q + 9 <= len(raw):
+            op, ln = _REC.unpack_from(raw, q)
+            if q + 9 + ln > len(raw):
+                break
+            if op == _OP_MESSAGE and ln >= 22:
+                times.append(struct.unpack_from("<Q", raw, q + 9 + 6)[0])
+            q += 9 + ln
+        inside = sum(t_range[0] <= x <= t_range[1] for x in times)
+        if not times or 2 * inside <= len(times):
+            t_range = None  # the header's range is the damaged one (or there is nothing to judge by)
+    out = bytearray()
+    idx: dict[int, array.array] = {}
+    t0, t1, n, bad = _U64_MAX, 0, 0, 0
+    pos, size = 0, len(raw)
+    while pos + 9 <= size:
+        op, ln = _REC.unpack_from(raw, pos)
+        end = pos + 9 + ln
+        if end > size:
+            break
+        if op == _OP_MESSAGE and ln >= 22:
+            cid, _, t, _ = struct.unpack_from("<HIQQ", raw, pos + 9)
+            ch = topics.get(cid)
+            msgtype = types.get(ch[1], "") if ch else ""
+            try:
+                if not ch:
+                    raise ValueError("message on an undeclared channel")
+                if t_range is not None and not t_range[0] <= t <= t_range[1]:
+                    raise ValueError("log time outside its chunk's range")
+                if msgtype in ts.fielddefs:
+                    ts.deserialize_cdr(bytes(raw[pos + 9 + 22:end]), msgtype)
+            except Exception:  # any failure to decode: the message is damaged
+                bad += 1
+                pos = end
+                continue
+            a = idx.setdefault(cid, array.array("Q"))
+            a.append(t)
+            a.append(len(out))
+            t0, t1, n = min(t0, t), max(t1, t), n + 1
+        out += raw[pos:end]
+        pos = end
+    return bytes(out), idx, t0, t1, n, bad
+
+
 def _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged=0):
     """The record loop of :func:`_rewrite_file` (``damaged``: bytes of its magic or header already dropped)."""
     types: dict[int, str] = {}
@@ -1575,11 +1631,20 @@ def _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged=0)
             if outside:
                 head.extend(rec)
 
+    def flush_loose():
+        """Messages met outside chunks (no CRC protects them): the decodable ones in a chunk of their own."""
+        buf = bytes(loose[0])
+        loose[:] = [bytearray(), {}, _U64_MAX, 0]
+        raw, idx, l0, l1, n, bad = _decodable_messages(buf, types, topics)
+        stats["lost"] += bad
+        if bad:
+            notes.append(f"{bad} messages outside chunks that do not decode dropped")
+        if n:
+            put_chunk(raw, idx, l0, l1, last_comp[0])
+
     def put_chunk(raw, idx, t0, t1, comp, *, compressed=None, crc=None):
         if loose[1]:  # keep file order: loose messages met before this chunk go first
-            buf, lidx, l0, l1 = loose
-            loose[:] = [bytearray(), {}, _U64_MAX, 0]
-            put_chunk(bytes(buf), lidx, l0, l1, last_comp[0])
+            flush_loose()
         out.compression, out._compress = _compressor(_MCAP_TO_OPTION.get(comp, "zstd"))
         out.add_chunk(raw, idx, t0, t1, prefix=bytes(head), compressed=compressed, crc=crc)
         head.clear()
@@ -1610,13 +1675,25 @@ def _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged=0)
                 if ch is not None:
                     end, t0, t1, comp, cdata, raw, crc = ch
                     idx, c0, c1, n, used = _parse_chunk_records(raw, on_schema, on_channel)
-                    put_chunk(raw, idx, t0 if n else 0, t1 if n else 0, comp, compressed=cdata, crc=crc)
-                    stats["bytes"] += used
-                    stats["msgs"] += n
-                    if used < len(raw):  # a chunk without a CRC, damaged inside: its rest is lost
-                        stats["dropped"] += len(raw) - used
-                        stats["lost"] += lost(len(raw) - used)
-                        notes.append(f"chunk at byte {pos}: {len(raw) - used} bytes after its last complete record")
+                    if crc != 0 and used == len(raw):  # verified by its CRC: copied as it is
+                        # times from the records (the CRC does not cover the chunk header's own t0, t1)
+                        if n and (c0, c1) != (t0, t1):
+                            notes.append(f"chunk at byte {pos}: header times differ from its messages' (rewritten)")
+                        put_chunk(raw, idx, c0 if n else 0, c1 if n else 0, comp, compressed=cdata, crc=crc)
+                        stats["bytes"] += used
+                        stats["msgs"] += n
+                    else:  # no CRC: every message decoded, the damaged ones (and a damaged tail) dropped
+                        raw2, idx2, c0, c1, n2, bad = _decodable_messages(raw[:used], types, topics, (t0, t1))
+                        if n2:
+                            put_chunk(raw2, idx2, c0, c1, comp)
+                        stats["bytes"] += len(raw2)
+                        stats["msgs"] += n2
+                        gone = len(raw) - len(raw2)
+                        if gone:
+                            stats["dropped"] += gone
+                            stats["lost"] += bad + (lost(len(raw) - used) if used < len(raw) else 0)
+                            notes.append(f"chunk at byte {pos} (no CRC): {bad} messages that do not decode and "
+                                         f"{len(raw) - used} bytes after its last complete record dropped")
                     pos = end
                     continue
                 nxt = _resync(data, pos, size)
@@ -1631,8 +1708,11 @@ def _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged=0)
                     except Exception:  # header cut, or a compressed stream too short to yield anything
                         comp, raw = "", b""
                     idx, c0, c1, n, used = _parse_chunk_records(raw, on_schema, on_channel)
+                    raw, idx, c0, c1, n, bad = _decodable_messages(raw[:used], types, topics)
+                    used = len(raw)
                     if n:
-                        put_chunk(raw[:used], idx, c0, c1, comp)
+                        put_chunk(raw, idx, c0, c1, comp)
+                    stats["lost"] += bad
                     stats["salvaged"] += n
                     stats["bytes"] += used
                     stats["msgs"] += n
@@ -1669,7 +1749,7 @@ def _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged=0)
             # message indexes, metadata, chunk indexes, statistics are regenerated
             pos = end
         if loose[1]:
-            put_chunk(bytes(loose[0]), loose[1], loose[2], loose[3], last_comp[0])
+            flush_loose()
         # schemas and channels lost with damaged bytes: a closed file repeats them in its summary
         missing = []
         for op, body in _summary_declarations(data, size):
@@ -1695,7 +1775,7 @@ def _copy_records(src, dst, data, pos, size, out, status, det, notes, damaged=0)
         dst.unlink(missing_ok=True)  # our own partial output, never the source
         raise
     return (FileRepair(src.name, status, "rewritten", desc["count"], stats["salvaged"], stats["lost"],
-                       stats["dropped"], "; ".join(notes) or det), desc)
+                       stats["dropped"], "; ".join(notes) or det, len(notes)), desc)
 
 
 def _describe_indexed(path: Path) -> dict:
@@ -1840,16 +1920,12 @@ def repair(directory, out=None) -> RepairReport:
             raise RecordingError(f"{work} exists (an interrupted repair?): remove it or give another --out")
         work.mkdir(parents=True)
         try:
-            reports, descs, intact = [], [], True
+            reports, descs, clean_files = [], [], []
             for p in paths:
                 rep, desc = _rewrite_file(p, work / p.name)
-                clean = (rep.status_before == "indexed" and rep.bytes_dropped == 0 and rep.messages_salvaged == 0
-                         and desc is not None and _summary_count(p) == desc["count"])
-                if clean:  # closed cleanly, every chunk verified: the original bytes are the copy
-                    (work / p.name).unlink()
-                    _copy_file(p, work / p.name)
-                    rep = FileRepair(p.name, rep.status_before, "copied", desc["count"], 0, 0, 0, "every chunk verified")
-                intact = intact and clean
+                if (rep.status_before == "indexed" and rep.defects == 0 and rep.bytes_dropped == 0
+                        and rep.messages_salvaged == 0 and desc is not None and _summary_count(p) == desc["count"]):
+                    clean_files.append(p)  # closed cleanly, every record checked (its summary: below)
                 if desc is not None and desc["count"] == 0 and len(paths) > 1:  # an unfinished split never used
                     (work / p.name).unlink(missing_ok=True)
                     rep, desc = FileRepair(p.name, rep.status_before, "skipped", 0, 0, rep.messages_lost_estimate,
@@ -1860,9 +1936,21 @@ def repair(directory, out=None) -> RepairReport:
             files, topics, custom, stale = _fresh_metadata(descs, info)
             kept = sum(r.messages_kept for r in reports)
             totals = (kept, sum(r.messages_salvaged for r in reports), sum(r.messages_lost_estimate for r in reports))
-            if intact and not stale and len(descs) == len(paths):
+            want = {t["name"]: t["count"] for t in topics}
+            if len(clean_files) == len(paths) == len(descs) and not stale and _reads_back(d, kept, want):
+                # every record checked and the original reads back as it is (its summary and metadata.yaml
+                # included): nothing to repair
                 _rmtree_own(work)
+                reports = [FileRepair(r.path, r.status_before, "checked", r.messages_kept, 0, 0, 0,
+                                      "every chunk verified") for r in reports]
                 return RepairReport(str(d), reports, *totals, False, None, 0)
+            if _reads_back_files(clean_files):  # their summaries are sound: the original bytes are the copy
+                for p in clean_files:
+                    (work / p.name).unlink()
+                    _copy_file(p, work / p.name)
+                    i = next(k for k, r in enumerate(reports) if r.path == p.name)
+                    reports[i] = FileRepair(p.name, reports[i].status_before, "copied", reports[i].messages_kept,
+                                            0, 0, 0, "every chunk verified")
             if not descs:
                 raise RecordingError(f"{d}: nothing recoverable (no verified chunk or message in "
                                      f"{', '.join(p.name for p in paths)}); the original is unchanged")
@@ -1884,6 +1972,35 @@ def repair(directory, out=None) -> RepairReport:
         raise RecordingError(f"the repaired copy {dest} reads back {n} messages where {kept} were written; "
                              f"the original {d} is unchanged")
     return RepairReport(str(d), reports, *totals, True, str(dest), n)
+
+
+def _reads_back(directory: Path, n: int, counts: dict) -> bool:
+    """``rosbags`` reads ``n`` messages, ``counts`` per topic, from the bag as it is."""
+    try:
+        got, per = _read_back(directory)
+    except Exception:  # rosbags raises ReaderError, KeyError, ... on a damaged bag
+        return False
+    return got == n and {k: v for k, v in per.items() if v} == {k: v for k, v in counts.items() if v}
+
+
+def _reads_back_files(paths: list) -> bool:
+    """Every file of ``paths`` reads back through ``mcap``'s indexed reader as its summary says (a damaged
+    summary or chunk index fails here)."""
+    if not paths:
+        return False
+    try:
+        from mcap.reader import make_reader
+
+        for p in paths:
+            with open(p, "rb") as fh:
+                r = make_reader(fh)
+                stats = r.get_summary().statistics
+                n = sum(1 for _ in r.iter_messages(log_time_order=False))
+                if stats is None or n != stats.message_count:
+                    return False
+    except Exception:  # a damaged summary: mcap raises its own errors
+        return False
+    return True
 
 
 def _summary_count(path: Path) -> int | None:
