@@ -308,6 +308,7 @@ def _data_expected(k):
     return [(1_000_000 + 1000 * i, R._pack_string(f"message {i:09d}")) for i in range(k)]
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_sigkill_loses_at_most_the_unwritten_chunk(tmp_path, figures):
     path, side, counter = tmp_path / "killed", tmp_path / "flushed.txt", tmp_path / "accepted.bin"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if "ros_ws" in p))

@@ -75,6 +75,7 @@ def hemisphere():
     return ds, radius
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_hemisphere_heave_matches_hulme(hemisphere):
     ds, radius = hemisphere
     volume = 2.0 / 3.0 * np.pi * radius**3
@@ -86,6 +87,7 @@ def test_hemisphere_heave_matches_hulme(hemisphere):
     np.testing.assert_allclose(b33, ref_b, rtol=HULME_RTOL)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_hemisphere_infinite_frequency_heave_is_half_displaced_mass(hemisphere):
     # K -> inf: phi = 0 on z = 0, so the potential is the odd extension, that of a whole sphere
     # translating in unbounded fluid (added mass rho 2/3 pi R^3); the hemisphere carries half of it,
@@ -96,6 +98,7 @@ def test_hemisphere_infinite_frequency_heave_is_half_displaced_mass(hemisphere):
     assert a_inf == pytest.approx(0.5, rel=HULME_RTOL)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_database_layout(hemisphere):
     ds, _ = hemisphere
     assert hydrodb.validate(ds) is ds
@@ -133,6 +136,7 @@ def barge():
     return solve_barge()
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_symmetry_on_off_agree(barge):
     # The xOz symmetry only re-arranges the same linear algebra (the lid is generated on the whole
     # waterplane and halved, so both solves see the same panels): agreement to rounding, 1e-9.
@@ -151,6 +155,7 @@ def reciprocity_error(m):
     return float(np.max(np.abs(m - m.T)[off] / d[off]))
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_added_mass_symmetric_and_damping_positive(barge):
     # Reciprocity: A_ij = A_ji, B_ij = B_ji hold for the exact solution; the constant-panel
     # indirect method meets them only to discretisation error.  Measured on this 1 m mesh for
@@ -180,6 +185,7 @@ def box_bottom_froude_krylov(k, beta, *, length=20.0, beam=8.0, draft=3.0, depth
     return RHO * G * f * length * beam * sinc(k * length * np.cos(beta) / 2) * sinc(k * beam * np.sin(beta) / 2)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_froude_krylov_heave_is_the_bottom_pressure_integral(barge):
     # Closed form on the flat bottom, in phase with the elevation at the origin (the box is centred
     # there, so the integral is real).  capytaine evaluates the pressure at panel centres: the
@@ -191,6 +197,7 @@ def test_froude_krylov_heave_is_the_bottom_pressure_integral(barge):
         np.testing.assert_allclose(fk.imag, 0.0, atol=2e-3 * np.abs(expected).max())
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_phase_is_relative_to_the_origin_and_asymmetric_mesh_falls_back(caplog):
     # The same box moved to (x0, y0): the incident wave reaches it with phase k (x0 cos b + y0 sin b),
     # so X(moved) = X(centred) e^{i k (x0 cos b + y0 sin b)} for the translations (capytaine's
@@ -218,6 +225,7 @@ def test_phase_is_relative_to_the_origin_and_asymmetric_mesh_falls_back(caplog):
 # Lid, finite depth
 # ---------------------------------------------------------------------------------------------
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_lid_removes_irregular_frequency_spike(barge):
     # First irregular frequency of the 20 x 8 x 3 m box: omega^2 = pi g p / tanh(pi p T),
     # p = sqrt(1/L^2 + 1/B^2): 2.21 rad/s.  Without a lid the heave damping there is off by far
@@ -241,6 +249,7 @@ def test_lid_removes_irregular_frequency_spike(barge):
     np.testing.assert_allclose(b_lid[1], diag(barge, "radiation_damping", "Heave")[3], rtol=0.03)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_finite_depth_runs_and_differs_from_deep_water_at_small_kh():
     depth = 6.0  # keel clearance 3 m
     omega = np.array([0.4, 0.8])
@@ -263,6 +272,7 @@ def test_finite_depth_runs_and_differs_from_deep_water_at_small_kh():
 # Cache
 # ---------------------------------------------------------------------------------------------
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_cache_round_trip(tmp_path, monkeypatch):
     mesh = box(resolution=(10, 4, 4))
     args = dict(rotation_center=(0.0, 0.0, 0.0), omega=[0.8, 1.6], wave_directions=[np.pi, np.pi / 2],

@@ -33,6 +33,9 @@ from vtwin.hydro.model import build_model
 from vtwin.dynamics.timedomain import point_kinematics
 from vtwin.hydro.vessel import load_vessel, parse_vessel
 
+# slow: campaign generation / fuzzing budgets (tens of s); CI runs them, the fast tier does not
+pytestmark = pytest.mark.slow
+
 CASES = default_cases()
 ROLL = 3
 

@@ -12,6 +12,7 @@ def _json(capsys, argv):
     return json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_simulate_json_and_recording(capsys, tmp_path):
     from vtwin_recording.recording import read_recording
 

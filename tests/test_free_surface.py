@@ -19,6 +19,7 @@ def wall_box():
     return box(length=40.0, beam=10.0, draft=8.0, height=12.0, resolution=(20, 5, 4))
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_short_waves_stand_in_front_of_a_wall_and_leave_a_shadow_behind(wall_box):
     """Beam seas travelling to +y: at the weather side (y = -5.3 m, mid-length) incident + diffracted
     approaches the standing wave 2 cos(k d) of a perfect reflection (k d = 0.12: 1.99); in the lee
@@ -36,6 +37,7 @@ def test_short_waves_stand_in_front_of_a_wall_and_leave_a_shadow_behind(wall_box
     assert np.all(np.abs(tot_l) < 0.6)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_radiated_wave_carries_the_radiation_damping_power(wall_box):
     """Energy: the radiated wave's flux through a circle of 400 m (kr = 26-41), (rho g / 2) c_g
     integral |eta|^2 r dtheta, equals the power (1/2) B w^2 of a unit motion amplitude.  15 %: the

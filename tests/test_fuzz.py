@@ -20,6 +20,9 @@ import pytest
 from vtwin.base.errors import VtwinError
 from vtwin.hydro.vessel import load_vessel
 
+# slow: campaign generation / fuzzing budgets (tens of s); CI runs them, the fast tier does not
+pytestmark = pytest.mark.slow
+
 G = 9.81
 EXTREMES = ["0", "-1", "1e308", "-1e308", "nan", "inf", "-inf", "1e-300", "x", "[]", "{}", "''", "null",
             "[1, 2]", "999999999999999999999", "-0.0", "true"]

@@ -36,6 +36,7 @@ def two_frames(tmp_path_factory):
     return model, ds_a, ds_b, s, p, origin_body
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_transform_matches_capytaine_in_the_other_frame(two_frames):
     model, ds_a, ds_b, s, _, _ = two_frames
     ds_t = hydrodb.transformed(ds_b, origin_shift=s, rotation_center=model.cog_hydro)
@@ -48,6 +49,7 @@ def test_transform_matches_capytaine_in_the_other_frame(two_frames):
     assert np.max(np.abs(xt - xa)) / np.max(np.abs(xa)) < 1e-6
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_vessel_file_database_with_origin(two_frames, tmp_path):
     """A database named in the vessel file, with its frame origin given, loads about our CoG."""
     model, ds_a, ds_b, s, p, origin_body = two_frames

@@ -43,6 +43,7 @@ def test_blocker_really_blocks():
 # the command line.  Core modules, bottom to top (docs/architecture.md); a module may import its own
 # layer and the layers below, never one above.
 import ast  # noqa: E402
+import functools  # noqa: E402
 import re  # noqa: E402
 
 PACKAGES = ("vtwin", "vtwin_recording", "vessel_sim", "motion_monitor", "vtwin_viewer", "vtwin_bringup")
@@ -61,8 +62,18 @@ def _modules(pkg: str) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def _tree_edges() -> dict:
+    return _import_edges()
+
+
 def import_edges() -> dict:
-    """{module: {imported project module: first line}} over every import statement of the four packages."""
+    """{module: {imported project module: first line}} over every import statement of the six packages (parsed
+    once per test session: the tree does not change while the tests run; a copy, so a test may not alter it)."""
+    return {m: dict(t) for m, t in _tree_edges().items()}
+
+
+def _import_edges() -> dict:
     mods = {}
     for p in PACKAGES:
         mods.update(_modules(p))

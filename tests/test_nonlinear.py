@@ -49,6 +49,7 @@ def _scaled(f, lref):
 
 
 # ----------------------------------------------------------------------------- timing (first: quiet BLAS)
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_timing_force_dual_draft_200_components(dual):
     """force() on the 3 m mesh (5958 quads), 200 components: the njit caller's kernel gives force()'s result;
     the timings are printed (benchmarks/timedomain.py measures the run's real-time factor)."""

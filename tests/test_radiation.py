@@ -75,6 +75,7 @@ def test_kernel_integral_and_sign_of_khat():
     assert np.max(np.abs(Khat_num - np.conj(H))) > 0.5 * np.max(np.abs(H))  # the other sign is far off
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_kramers_kronig_of_shipped_database():
     """K from the database's B alone gives back w (A_inf - A) = int K sin(w t) dt (the sign again)."""
     ds = load_database(build_model("wtiv"), build=False)
@@ -119,6 +120,7 @@ def shipped(request):
     return request.param, model, ds, fit_radiation(ds)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_fit_of_shipped_database(shipped):
     name, _, ds, m = shipped
     assert m.n_states > 0 and m.Ar.shape == (m.n_states, m.n_states)
@@ -142,6 +144,7 @@ def test_fit_of_shipped_database(shipped):
         assert np.linalg.norm(model - data) / np.linalg.norm(data) < m.tol
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_fit_kernel_matches_retardation_kernel(shipped):
     _, _, ds, m = shipped
     omega, _, B, _ = radiation_data(ds)
@@ -158,6 +161,7 @@ def test_fit_kernel_matches_retardation_kernel(shipped):
         assert err < 0.06, (DOF_NAMES[i], err)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_realisation_formulas(shipped):
     """The block-wise frequency response and impulse response equal the dense matrix formulas."""
     _, _, _, m = shipped
@@ -282,6 +286,7 @@ def test_inaccurate_fit_raises_or_warns():
     assert any("roll-roll has error" in w for w in m.warnings)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_free_mask_and_pair_selection():
     ds = load_database(build_model("wtiv"), build=False)
     free = np.array([True, False, True, False, True, False])  # surge, heave, pitch
@@ -344,6 +349,7 @@ def test_moved_fit_refuses_a_held_dof_it_would_need():
     assert moved(m, _shift_matrix(np.array([0.0, 0.0, 0.0]))) is not None
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_twin_on_a_moved_database_reuses_the_parent_fit(monkeypatch):
     # the diagnosis's KG variants: no new fit, and the decay of the moved twin matches that of a twin
     # fitted on the moved database directly: two fits of the same data, each within its 2 % tolerance;

@@ -94,6 +94,7 @@ def test_samples_take_and_concat_keep_relative(wtiv):
         np.testing.assert_array_equal(s.relative[n], -np.arange(10.0))  # pure heave: minus the heave
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_live_twin_to_recording_and_monitor(wtiv, tmp_path):
     """LiveTwin samples -> RecordingWriter (as the simulator node and the recorder write them) ->
     read_recording -> monitor_recording: the deck_wetness criteria get air_gap data."""

@@ -2,9 +2,12 @@
 
 import json
 
+import pytest
+
 from vtwin.cli import main
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_default_report(tmp_path, capsys):
     assert main(["report", "--out", str(tmp_path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

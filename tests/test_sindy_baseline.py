@@ -14,6 +14,9 @@ from scipy.integrate import solve_ivp
 from vtwin.base.errors import VtwinError
 from vtwin.diagnosis.sindy_baseline import RollSeries, SindyBaselineError, sindy_roll_baseline
 
+# slow: about 2 s per PySINDy fit, 12 s for the module; CI runs it, the fast tier does not
+pytestmark = pytest.mark.slow
+
 T = 14.3
 W = 2 * math.pi / T
 ZETA = 0.05

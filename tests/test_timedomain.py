@@ -302,6 +302,7 @@ def _wave_band_rms(t, x, lo=0.55, hi=2.0):
     return math.sqrt(np.trapezoid(p[s], f[s]))
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_nonlinear_small_waves_reduce_to_linear(dual):
     """Issue 3: for small motions the nonlinear hydrostatics + Froude-Krylov reduce to the linear
     model: wave-band response at Hs 0.3 m (second-order parts scale with Hs^2) within 2 % for sway
@@ -319,6 +320,7 @@ def test_nonlinear_small_waves_reduce_to_linear(dual):
         assert abs(ra / rb - 1) < (0.07 if i == 3 else 0.02), (i, ra, rb)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_nonlinear_time_step_convergence(dual):
     """Issue 3: dt 0.1 s vs 0.05 s with nonlinear forces at Hs 4.5 m: the remainder extrapolated
     over a step is second order in dt, the linear part fourth order; RMS difference < 2 % of the RMS."""
@@ -331,6 +333,7 @@ def test_nonlinear_time_step_convergence(dual):
         assert rel < 0.02, (i, rel)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_nonlinear_static_heel_follows_gz(dual):
     """Released from a static heel of 8 deg, the nonlinear twin's restoring moment at the first sample
     (no velocity yet: no memory, no damping) is m g GZ(8 deg) of the hydrostatics module.  3 %: the hull

@@ -47,6 +47,7 @@ def test_newmark_convolution_integrator_matches_a_closed_form_decay():
     assert np.all(x[:hold + 1, 2] == 0.1)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_time_domain_response_equals_its_own_frequency_domain_solution():
     """Regular beam waves through the Cummins convolution reproduce the 3-DOF RAO solved directly from
     A(w), B(w), X(w): checks the kernel, A_inf and the excitation sum together."""

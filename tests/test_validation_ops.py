@@ -142,6 +142,7 @@ def _hs_cell(v, hs_max):
     return f"> {hs_max:g}" if v is None else f"{v:.2f}"
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_page_sections_and_figure(page):
     text, js, d = page
     for s in ("# Operability validation", "## Limiting Hs per operation mode",
@@ -155,6 +156,7 @@ def test_page_sections_and_figure(page):
     assert js["quick"] is True and js["sea_states"] == [{"tp_s": TP, "gamma": GAMMA}]
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_page_numbers_equal_the_json(page):
     text, js, _ = page
     rows = _rows(text, "| Tp (s) | gamma | Hs best (m)")
@@ -184,6 +186,7 @@ def test_page_numbers_equal_the_json(page):
         assert row[2] == f"{p['utilisation_at_best']:.3f}" and row[4] == f"{p['utilisation_at_worst']:.3f}"
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_page_cause_numbers_follow_from_the_limits(page):
     """The generated cause text quotes the limit's own numbers, not typed ones."""
     text, js, _ = page

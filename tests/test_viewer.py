@@ -392,6 +392,7 @@ NODE_SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # fast tier < 3 min: a BEM solve, a fit or a process of several s
 def test_viewer_node_saves_live_topics(tmp_path):
     """ViewerNode in a subprocess (private ROS_DOMAIN_ID, loopback profile of scripts/env.sh) -> .rrd."""
     pytest.importorskip("rclpy")
