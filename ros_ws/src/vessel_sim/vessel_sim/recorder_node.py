@@ -73,7 +73,8 @@ class RecorderNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state) -> TransitionCallbackReturn:
-        self.hold_until = time.monotonic() + float(self.get_parameter("description_wait_s").value)
+        self.hold_until = None  # set by the first message held back (a slow simulator start is not a missing
+        # description: the wait counts from the first data, not from the recorder's start)
         self._discover()
         self.timer = self.create_timer(float(self.get_parameter("discovery_period_s").value), self._discover,
                                        clock=steady_clock())
@@ -130,6 +131,8 @@ class RecorderNode(LifecycleNode):
         t = self.get_clock().now().nanoseconds
         if not self.described:
             if topic != T.DESCRIPTION:
+                if self.hold_until is None:
+                    self.hold_until = time.monotonic() + float(self.get_parameter("description_wait_s").value)
                 self.pending.append((topic, bytes(data), t))
                 return
             # the description goes first, stamped no later than anything held back

@@ -175,6 +175,9 @@ class VesselSimNode(Node):
             if time.monotonic() < self.settle_until:
                 return
             self.settle_until = None
+            # the first chunk (radiation fit included: seconds on a slow host) before the wall clock starts, so
+            # that "ready: publishing" means samples follow at the real-time factor from now
+            self.twin.prepare()
             self._anchor()
             self.get_logger().info(f"{READY} publishing")
         if self.rtf > 0:

@@ -232,6 +232,12 @@ class LiveTwin:
             self._buf.append(s)
         return True
 
+    def prepare(self) -> None:
+        """Compute the first chunk now (the radiation fit and the first integration steps), so that a caller
+        that starts a wall clock afterwards is not a chunk's computation behind it.  Nothing is handed out."""
+        if not self._buf and not self._done and self._last is None:
+            self._pull()
+
     def samples_until(self, t_s: float, *, max_samples: int | None = None) -> Samples | None:
         """Every sample with time <= t_s not handed out yet (at most ``max_samples``); None if none is due."""
         def buffered_end():
