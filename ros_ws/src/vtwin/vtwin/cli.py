@@ -597,7 +597,7 @@ NUMBER_BOUNDS = {
 }
 
 
-def _checked_number(conv, option: str, bounds):
+def _checked_number(conv, bounds):
     """An argparse ``type`` that converts with ``conv`` (float or int) and checks finiteness and bounds."""
     def check(text):
         try:
@@ -626,7 +626,7 @@ def guard_numbers(parser: argparse.ArgumentParser, bounds: dict = NUMBER_BOUNDS,
                 guard_numbers(sub, bounds, name)
         elif action.type in (float, int) and action.option_strings:
             opt = max(action.option_strings, key=len)
-            action.type = _checked_number(action.type, opt, bounds.get(f"{command} {opt}", bounds.get(opt)))
+            action.type = _checked_number(action.type, bounds.get(f"{command} {opt}", bounds.get(opt)))
 
 
 # ----------------------------------------------------------------------------- parser
