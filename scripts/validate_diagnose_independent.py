@@ -4,6 +4,7 @@
     python scripts/validate_diagnose_independent.py                     # the default matrix
     python scripts/validate_diagnose_independent.py --hulls box100 --effects none gm_error --seeds 1
     python scripts/validate_diagnose_independent.py --reuse             # rewrite the page from existing reports
+    python scripts/validate_diagnose_independent.py --found --out DIR   # diagnose every existing campaign anew
     python scripts/validate_diagnose_independent.py --basin --hulls bilge80 --effects viscous_roll_damping none
                                                         # model-basin campaigns: regular waves, 1:40, 50 Hz
     python scripts/validate_diagnose_independent.py --wave-duration-s 10800 --seeds 1 --effects none gm_error
@@ -147,7 +148,10 @@ def main(argv=None) -> int:
     ap.add_argument("--bags", type=Path, default=ROOT / "bags" / "independent")
     ap.add_argument("--out", type=Path, default=ROOT / "bags" / "independent_diagnosed")
     ap.add_argument("--page", type=Path, default=ROOT / "docs" / "validation_diagnose_independent.md")
-    ap.add_argument("--reuse", action="store_true")
+    ap.add_argument("--reuse", action="store_true", help="write the page from the reports in --out, run nothing")
+    ap.add_argument("--found", action="store_true",
+                    help="every campaign in --bags (any kind, seed, rate or duration) instead of the matrix; "
+                         "diagnose those without a report in --out")
     ap.add_argument("--basin", action="store_true",
                     help="model-basin campaigns (truthgen --basin): decays and regular beam waves around the roll "
                          "resonance, records at model scale --scale, --basin-rate-hz")
@@ -156,7 +160,7 @@ def main(argv=None) -> int:
     ap.add_argument("--basin-wave-duration-s", type=float, default=600.0)
     a = ap.parse_args(argv)
     rows = []
-    if a.reuse:  # every campaign found (any kind, seed, rate or duration), in name order
+    if a.reuse or a.found:  # every campaign found (any kind, seed, rate or duration), in name order
         todo = []
         for t in sorted(a.bags.glob("*/truth.json")):
             tr = json.loads(t.read_text())
@@ -172,7 +176,7 @@ def main(argv=None) -> int:
         case = a.bags / name if name else _case_dir(a.bags, hull, effect, seed, rate, basin, dur)
         out = a.out / case.name
         if not (case / "truth.json").exists():
-            if a.reuse:
+            if a.reuse or a.found:
                 continue
             if basin:
                 spec = CampaignSpec(hull=hull, effect=effect, rate_hz=rate, seed=seed, basin=True,
