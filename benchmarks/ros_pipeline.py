@@ -10,6 +10,10 @@
    sustained when the monitor accepted >= 99 % of the samples by 2 s after the burst and its
    newest-sample age stayed under 1 s. Baseline: the relay at the same rates.
 
+The harness publishes serialized messages (a template per topic, stamp and values written into its
+bytes) so that the publisher is not what limits the rates, and takes /diagnostics raw, timing each
+array when it arrives and decoding it afterwards (a 140-status array takes milliseconds to decode).
+
 Writes benchmarks/results/ros_pipeline.{json,txt}. Loopback DDS, private domain id.
 Run: source scripts/env.sh && python benchmarks/ros_pipeline.py [--quick]
 """
@@ -20,6 +24,7 @@ import argparse
 import json
 import math
 import random
+import struct
 import subprocess
 import sys
 import time
@@ -78,28 +83,61 @@ class Harness:
         self.pose = self.node.create_publisher(PoseStamped, "/vessel/pose", DATA)
         self.imu = {p: self.node.create_publisher(Imu, f"/vessel/points/{p}/imu", DATA) for p in POINTS}
         self.diag_lat = []
+        self.raw_diag = []
         self.relay_lat = []
         self.samples_pose = 0
         self.max_age = 0.0
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100)
+        self.Diag = DiagnosticArray
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 100, raw=True)
         self.node.create_subscription(PoseStamped, "/bench/relay", self._on_relay, DATA)
         self.rng = np.random.default_rng(1)
+        self._templates()
 
-    def _on_diag(self, m):
-        now = time.time()
-        stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-        ages = []
-        for s in m.status:
-            v = {kv.key: kv.value for kv in s.values}
-            if s.name == "motion_monitor/input":
-                self.samples_pose = int(v.get("samples_pose", 0))
-                continue
-            a = float(v.get("age_s", "nan"))
-            if math.isfinite(a):
-                ages.append(a)
-        if ages:
-            self.diag_lat.append(now - (stamp - min(ages)))
-            self.max_age = max(self.max_age, min(ages))
+    def _templates(self):
+        """Serialized pose and IMU messages with the byte offsets of their stamp and varying values."""
+        from rclpy.serialization import serialize_message
+
+        def offsets(buf, sentinels):
+            return [bytes(buf).index(struct.pack("<d", x)) for x in sentinels]
+
+        p = self.Pose()
+        p.header.frame_id = "world"
+        p.pose.position.z, p.pose.orientation.x, p.pose.orientation.w = 1111.5, 2222.5, 3333.5
+        self.pose_tpl = serialize_message(p)
+        self.pose_off = offsets(self.pose_tpl, (1111.5, 2222.5, 3333.5))
+        self.imu_tpl = {}
+        for name in POINTS:
+            m = self.Imu()
+            m.header.frame_id = name
+            m.linear_acceleration.y, m.linear_acceleration.z = 4444.5, 5555.5
+            b = serialize_message(m)
+            self.imu_tpl[name] = (b, offsets(b, (4444.5, 5555.5)))
+
+    def _on_diag(self, raw):
+        self.raw_diag.append((time.time(), raw))  # decoded later, outside the timed loop (decode())
+
+    def decode(self, *, latency=True, age=True):
+        """Decode the arrays received so far: latencies, the newest-sample age, the pose samples accepted."""
+        from rclpy.serialization import deserialize_message
+
+        got, self.raw_diag = self.raw_diag, []
+        for now, raw in got:
+            m = deserialize_message(raw, self.Diag)
+            stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+            ages = []
+            for st in m.status:
+                v = {kv.key: kv.value for kv in st.values}
+                if st.name == "motion_monitor/input":
+                    self.samples_pose = int(v.get("samples_pose", 0))
+                    continue
+                a = float(v.get("age_s", "nan"))
+                if math.isfinite(a):
+                    ages.append(a)
+            if ages:
+                if latency:
+                    self.diag_lat.append(now - (stamp - min(ages)))
+                if age:
+                    self.max_age = max(self.max_age, min(ages))
 
     def _on_relay(self, m):
         self.relay_lat.append(time.time() - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
@@ -113,20 +151,19 @@ class Harness:
         t = time.time()
         sec, nsec = int(t), int((t % 1) * 1e9)
         phase = 2 * math.pi * k / (8.0 * rate)
-        p = self.Pose()
-        p.header.frame_id = "world"
-        p.header.stamp.sec, p.header.stamp.nanosec = sec, nsec
         roll = 0.02 * math.sin(phase)
-        p.pose.orientation.x, p.pose.orientation.w = math.sin(roll / 2), math.cos(roll / 2)
-        p.pose.position.z = 0.5 * math.sin(phase)
-        self.pose.publish(p)
+        b = bytearray(self.pose_tpl)
+        struct.pack_into("<iI", b, 4, sec, nsec)  # after the 4-byte CDR encapsulation header
+        for off, x in zip(self.pose_off, (0.5 * math.sin(phase), math.sin(roll / 2), math.cos(roll / 2))):
+            struct.pack_into("<d", b, off, x)
+        self.pose.publish(bytes(b))
         for name, pub in self.imu.items():
-            m = self.Imu()
-            m.header.frame_id = name
-            m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
-            m.linear_acceleration.z = 9.81 + 0.3 * math.sin(phase)
-            m.linear_acceleration.y = 9.81 * roll
-            pub.publish(m)
+            tpl, off = self.imu_tpl[name]
+            b = bytearray(tpl)
+            struct.pack_into("<iI", b, 4, sec, nsec)
+            struct.pack_into("<d", b, off[0], 9.81 * roll)
+            struct.pack_into("<d", b, off[1], 9.81 + 0.3 * math.sin(phase))
+            pub.publish(bytes(b))
 
     def run(self, rate, duration_s):
         n = int(rate * duration_s)
@@ -164,32 +201,38 @@ def main(argv=None):
         h = Harness()
         h.spin(3.0)
         dur = 15.0 if args.quick else 40.0
-        h.run(50.0, 5.0)  # warm-up (discovery, first evaluations, imports); no pause before measuring: after
-        h.diag_lat.clear()  # a pause the monitor catches up on the instants it missed, with old samples
+        h.run(50.0, 5.0)  # warm-up (discovery, first evaluations, imports)
+        h.raw_diag.clear()  # the warm-up's arrays, not decoded: no pause before measuring
         h.relay_lat.clear()
         n = h.run(50.0, dur)
         h.spin(1.0)
+        h.decode()
         res["latency"] = {
             "rate_hz": 50.0, "duration_s": dur, "samples": n, "monitor_publish_period_s": 0.1,
             "monitor_status_p50_ms": 1e3 * pct(h.diag_lat, 50), "monitor_status_p99_ms": 1e3 * pct(h.diag_lat, 99),
             "relay_baseline_p50_ms": 1e3 * pct(h.relay_lat, 50), "relay_baseline_p99_ms": 1e3 * pct(h.relay_lat, 99),
             "n_status": len(h.diag_lat), "n_relay": len(h.relay_lat)}
         res["latency"]["ratio_p50"] = res["latency"]["monitor_status_p50_ms"] / res["latency"]["relay_baseline_p50_ms"]
-        rates = [50, 100, 200, 400] if args.quick else [50, 100, 200, 400, 800, 1200]
+        res["latency"]["ratio_p99"] = res["latency"]["monitor_status_p99_ms"] / res["latency"]["relay_baseline_p99_ms"]
+        rates = [50, 200, 1000] if args.quick else [50, 100, 200, 400, 800, 1000, 1200]
         sweep = []
         h.spin(2.0)
+        h.decode(latency=False)
         offset = h.samples_pose  # accepted so far (latency phase and warm-up)
         total = 0
         for r in rates:
             total += h.run(float(r), 1.0)  # 1 s at the new rate before measuring (the ages of the pause wash out)
+            h.decode(latency=False, age=False)
             h.max_age = 0.0
             h.relay_lat.clear()
             t_wall = time.monotonic()
             n = h.run(float(r), 10.0)
             total += n
             achieved = n / (time.monotonic() - t_wall)
+            h.decode(latency=False)
             max_age = h.max_age  # during the burst only (ages grow while nothing is published)
             h.spin(2.0)
+            h.decode(latency=False, age=False)
             got = h.samples_pose - offset
             sweep.append({"rate_hz": r, "published": n, "achieved_publish_rate_hz": achieved,
                           "monitor_accepted_of_all_published": [got, total],
@@ -210,10 +253,10 @@ def main(argv=None):
     (out / "ros_pipeline.json").write_text(json.dumps(res, indent=1))
     L = res["latency"]
     lines = [f"ROS 2 pipeline benchmark ({res['machine']}, {res['date']}), loopback DDS, {len(POINTS)} IMUs + pose",
-             f"latency publish -> monitor status at 50 Hz (monitor evaluates every 0.1 s): p50 "
+             f"latency publish -> monitor status at 50 Hz (boundaries every 0.1 s of data time): p50 "
              f"{L['monitor_status_p50_ms']:.1f} ms, p99 {L['monitor_status_p99_ms']:.1f} ms; relay baseline p50 "
-             f"{L['relay_baseline_p50_ms']:.2f} ms, p99 {L['relay_baseline_p99_ms']:.2f} ms (ratio p50 "
-             f"{L['ratio_p50']:.0f}x)",
+             f"{L['relay_baseline_p50_ms']:.2f} ms, p99 {L['relay_baseline_p99_ms']:.2f} ms (ratios p50 "
+             f"{L['ratio_p50']:.1f}x, p99 {L['ratio_p99']:.1f}x)",
              f"highest input rate the monitor sustains: {res['highest_sustained_rate_hz']} Hz per topic "
              f"(7 topics; relay baseline: {res['relay_highest_sustained_rate_hz']} Hz)"]
     for s in res["rate_sweep"]:

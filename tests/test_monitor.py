@@ -487,7 +487,9 @@ def test_monitor_recording_equals_live(twin_run):
     assert not off[-1].warming_up and off[0].warming_up
     final = monitor_recording(rec, crits, cfg, every_s=None)  # the final window only
     assert len(final) == 1 and final[0].t_s == res.t[-1]
-    assert [x.value for x in final[0].results] == [x.value for x in off[-1].results]  # 60 s is on the 5 s grid
+    # 60 s is on the 5 s grid; the running sums (vtwin.ops.running) were extended in other chunks there: equal
+    # to rounding (one ulp of the sums, not of the values' noise)
+    assert [x.value for x in final[0].results] == pytest.approx([x.value for x in off[-1].results], rel=1e-12)
     assert {x.level for x in off[-1].results} <= set(LEVELS) - {"NO_DATA", "STALE"}
 
 

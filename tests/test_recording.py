@@ -182,6 +182,33 @@ def test_packing_is_byte_identical_to_serialize_cdr(frame):
         assert R._pack_string(text) == bytes(TS.serialize_cdr(_string(text), R.STRING))
 
 
+def test_diagnostic_array_bytes_are_those_of_the_reference_serialiser():
+    """The monitor publishes /diagnostics as bytes it packs itself (issue 16, latency): byte for byte the
+    CDR of rosbags' serialiser (which zeroes the padding), for odd string lengths, non-ASCII text,
+    empty values and every level."""
+    Tm = M["builtin_interfaces/msg/Time"]
+    Hd = M["std_msgs/msg/Header"]
+    St, KV = M["diagnostic_msgs/msg/DiagnosticStatus"], M["diagnostic_msgs/msg/KeyValue"]
+    statuses = [(i % 4, f"motion_monitor/mode/crit/P{i}" + "\u00b5" * (i % 3), "warming up; " * (i % 4),
+                 "wtiv" if i % 2 else "", [(f"k{j}" * (j + i % 2), str(0.5 * j)) for j in range(i % 5)],
+                 [(f"static{j}", "s" * (i + j)) for j in range(i % 3)]) for i in range(23)]
+    for stamp_ns, frame in ((0, ""), (1_234_567_890_123, "w"), (17 * 10**9 + 1, "world")):
+        ref = M["diagnostic_msgs/msg/DiagnosticArray"](
+            header=Hd(stamp=Tm(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9), frame_id=frame),
+            status=[St(level=lv, name=n, message=m, hardware_id=h,
+                       values=[KV(key=k, value=v) for k, v in [*vals, *tail]])
+                    for lv, n, m, h, vals, tail in statuses])
+        want = bytes(TS.serialize_cdr(ref, "diagnostic_msgs/msg/DiagnosticArray"))
+        # the same values given whole, or with a tail serialised beforehand (KeyValues)
+        assert R.diagnostic_array_message(stamp_ns, [(lv, n, m, h, [*v, *tl]) for lv, n, m, h, v, tl in statuses],
+                                          frame) == want
+        assert R.diagnostic_array_message(stamp_ns, [(lv, n, m, h, v, R.KeyValues(tl))
+                                                     for lv, n, m, h, v, tl in statuses], frame) == want
+    assert R.diagnostic_array_message(5, [], "") == bytes(TS.serialize_cdr(
+        M["diagnostic_msgs/msg/DiagnosticArray"](header=Hd(stamp=Tm(sec=0, nanosec=5), frame_id=""), status=[]),
+        "diagnostic_msgs/msg/DiagnosticArray"))
+
+
 def test_round_trip_every_field(written):
     path, (t, pose, twist, imu, probes) = written
     with warnings.catch_warnings():

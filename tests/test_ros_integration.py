@@ -338,7 +338,7 @@ def test_replay_equals_live(env, tmp_path):
     rec_live = read_recording(bag)
     first = min(float(rec_live.pose[0][0]), *(float(v[0][0]) for v in rec_live.imu.values()))
     reps = monitor_recording(rec_live, load_criteria(), MonitorConfig(window_s=20.0), every_s=1.0,
-                             t_start_s=math.floor(first) + 1.0)
+                             t_start_s=math.floor(first) + 1.0, at_samples=True)
     core = {d["stamp_ns"]: d for d in replay_documents(reps, rec_live.trial, rec_live_name(rec_live),
                                                        default_gamma=DEFAULT_SEA.gamma)}
     same = sorted(set(node_docs) & set(core))[1:-2]

@@ -16,10 +16,22 @@ Time: the stamps of the data and the node clock (``use_sim_time`` on replay and 
 /clock). A channel whose newest sample is older than ``stale_after_s`` on that clock is STALE, and so is
 everything when no message has arrived for ``stale_wall_s`` of wall-clock time (a stopped clock cannot
 hide a dead input). Bad messages are counted and reported, never fatal.
+
+When it evaluates (issue 16, item 4): once per boundary ``k * publish_period_s`` of the data's time, at the
+instant ``T_k`` = the latest, over the input streams, of each stream's first sample at or after the
+boundary, as soon as every stream has delivered up to ``T_k``; the window ends at ``T_k`` and holds every
+sample stamped at or before it. Streams that share their stamps (a simulator, one logger) are evaluated the
+moment the last of them delivers the sample after the boundary: a status follows its newest sample by
+the transport and the evaluation only, not by a timer or a sample period. The instants depend on the data
+alone, so a replay evaluates the same windows as the live run
+(:func:`vtwin.ops.monitor.monitor_recording` with ``at_samples=True`` gives the same instants offline).
+Each data subscription is drained in its callback (every queued message taken at once), which bypasses
+the executor's per-message overhead.
 """
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import sys
@@ -28,7 +40,7 @@ import time
 from collections import deque
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
@@ -39,13 +51,15 @@ from vtwin.base.jsonsafe import json_safe
 from vtwin.base.sea_state import DEFAULT as DEFAULT_SEA
 from vtwin.base.sea_state import RANGES
 from vtwin.hydro.waves import trial_heading_deg
-from vtwin_recording.recording import decode_stamped, rpy_from_quaternion
+from vtwin_recording.recording import KeyValues, decode_stamped, diagnostic_array_message, rpy_from_quaternion
 from vessel_sim.ros_common import DATA, LATCHED, READY, float_param, run, steady_clock, text_param
 
-LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR,
-          "STALE": DiagnosticStatus.STALE, "NO_DATA": DiagnosticStatus.STALE}
+OK, WARN, ERROR, STALE = 0, 1, 2, 3  # diagnostic_msgs/DiagnosticStatus levels
+LEVELS = {"OK": OK, "WARN": WARN, "ERROR": ERROR, "STALE": STALE, "NO_DATA": STALE}
 MAX_CATCH_UP = 20  # evaluation instants caught up at once after the node was busy
 MAX_PENDING = 20000  # samples held before the vessel description (20 s of 50 streams at 20 Hz)
+MAX_DRAIN = 500  # queued messages of one subscription taken in one callback (then the others get a turn)
+MAX_CROSSINGS = 4096  # boundary crossings remembered per stream (a stream far ahead of the others)
 
 
 def _num(v) -> str:
@@ -92,7 +106,7 @@ class MotionMonitorNode(Node):
         self.vessel_text = None
         self.trial: dict = {}
         self.subs = {}
-        self.latest: dict = {}  # stream key -> (newest accepted stamp s, wall time of its arrival)
+        self.latest: dict = {}  # stream key -> (newest accepted stamp s, wall time of its arrival, stamp ns)
         self.first_rx = None  # wall time of the first data message
         self.rejected: dict = {}  # messages refused before they reach the core (no vessel yet, bad trial JSON)
         # samples that arrive before /vessel/description (a replay publishes it together with the first samples,
@@ -101,6 +115,12 @@ class MotionMonitorNode(Node):
         self.last_rx = None  # steady time of the last data message
         self.last_eval_t = -math.inf
         self.last_eval_wall = time.monotonic()
+        # per stream: (k, stamp s) of its first accepted sample at or after each boundary k * period it
+        # passed (the evaluation instants, module docstring); the next boundary to evaluate, in ns
+        self.crossings: dict = {}
+        self.next_k = None
+        self.period_ns = None
+        self._gate_s = -math.inf  # no sample stamped before this can make an evaluation due
         self.advisor = None  # vtwin.ops.advisor.OperabilityAdvisor of the current vessel
         self.prediction = None
         self.prediction_key = None
@@ -110,13 +130,14 @@ class MotionMonitorNode(Node):
         self.model = None
         self.ds = None
         self.evaluations = 0
+        self._tails: dict = {}  # (status name, limit, window) -> KeyValues of its fixed values
         self.pub_diag = self.create_publisher(DiagnosticArray, T.DIAGNOSTICS, 10)
         self.pub_op = self.create_publisher(String, T.OPERABILITY, 10)
         self.subs[T.DESCRIPTION] = self.create_subscription(String, T.DESCRIPTION, self._on_description, LATCHED)
         self.subs[T.TRIAL] = self.create_subscription(String, T.TRIAL, self._on_trial, LATCHED)
         # data topics arrive raw and are decoded with struct (recording.decode_stamped), far cheaper than rclpy's
-        self.subs[T.POSE] = self.create_subscription(PoseStamped, T.POSE, self._on_pose, DATA, raw=True)
-        self.subs[T.TWIST] = self.create_subscription(TwistStamped, T.TWIST, self._on_twist, DATA, raw=True)
+        self._subscribe_data(PoseStamped, T.POSE, self._on_pose)
+        self._subscribe_data(TwistStamped, T.TWIST, self._on_twist)
         if gp("vessel").value:
             from vtwin.hydro.vessel import load_vessel
 
@@ -140,6 +161,8 @@ class MotionMonitorNode(Node):
         self.monitor = MotionMonitor(v, self.criteria_all, self.config)
         self.advisor = None  # a new vessel: no trend from the old one's history
         self.latest.clear()
+        self.crossings.clear()
+        self.next_k, self._gate_s = None, -math.inf
         self.model = self.ds = None
         self.prediction = self.prediction_key = None
         held, self.pending = list(self.pending), deque()
@@ -148,16 +171,18 @@ class MotionMonitorNode(Node):
         for n in v.points:
             topic = T.point_imu(n)
             if topic not in self.subs:
-                self.subs[topic] = self.create_subscription(Imu, topic, lambda m, n=n: self._on_imu(n, m), DATA,
-                                                            raw=True)
+                self._subscribe_data(Imu, topic, lambda m, n=n: self._on_imu(n, m))
         watch = getattr(v, "watch_points", {}) or {}
         for n in watch:
             topic = T.relative_elevation(n)
             if topic not in self.subs:
-                self.subs[topic] = self.create_subscription(PointStamped, topic,
-                                                            lambda m, n=n: self._on_relative(n, m), DATA, raw=True)
+                self._subscribe_data(PointStamped, topic, lambda m, n=n: self._on_relative(n, m))
         self.get_logger().info(f"vessel {v.name}: {len(v.points)} points, {len(watch)} watch points, "
                                f"{len(list(self.monitor.criteria.criteria()))} criteria checks")
+        # the objects made so far (rclpy, the criteria, the vessel) live as long as the node: out of the
+        # collector's sight, its full collections stop taking ~200 ms in the middle of an evaluation
+        gc.collect()
+        gc.freeze()
 
     def _on_description(self, msg):
         if msg.data == self.vessel_text:
@@ -198,7 +223,7 @@ class MotionMonitorNode(Node):
                        "relative": (PointStamped, self._on_relative)}.get(kind.key)
             if handler is not None:
                 cls, fn = handler
-                self.subs[name] = self.create_subscription(cls, name, lambda m, n=item, f=fn: f(n, m), DATA, raw=True)
+                self._subscribe_data(cls, name, lambda m, n=item, f=fn: f(n, m))
 
     def _ready(self, key, handler, *args) -> bool:
         """True when the sample can go to the core now; before the vessel description it is held (at most
@@ -212,33 +237,116 @@ class MotionMonitorNode(Node):
             return False
         return True
 
+    def _subscribe_data(self, cls, topic, handler):
+        """A raw data subscription whose callback takes every queued message (at most MAX_DRAIN) and then
+        evaluates if a boundary became due (module docstring)."""
+        holder = []
+
+        def callback(data):
+            handler(data)
+            sub = holder[0]
+            for _ in range(MAX_DRAIN):
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, True)
+                if got is None:
+                    break
+                handler(got[0])
+            if self._due_check:
+                self._due_check = False
+                self._maybe_evaluate(from_data=True)
+
+        holder.append(self.create_subscription(cls, topic, callback, DATA, raw=True))
+        self.subs[topic] = holder[0]
+        return holder[0]
+
+    _due_check = False
+
     def _seen(self, key, ns, accepted):
         if self.first_rx is None:
             self.first_rx = time.monotonic()
-        if accepted:
-            self.latest[key] = (ns * 1e-9, time.monotonic())
+        if not accepted:
+            return
+        t = ns * 1e-9
+        prev = self.latest.get(key)
+        self.latest[key] = (t, time.monotonic(), ns)
+        P = self.period_ns or self._period_ns()  # the timer picks up a changed publish_period_s
+        k = ns // P
+        cr = self.crossings.get(key)
+        if cr is None:
+            cr = self.crossings[key] = deque(maxlen=MAX_CROSSINGS)
+        if prev is not None and t < prev[0]:
+            cr.clear()  # the stream restarted its clock (the core accepted it: vtwin.ops.monitor)
+        if not cr or cr[-1][0] < k:
+            cr.append((k, ns))  # first sample at or after boundaries (previous, k] of this stream
+        if t >= self._gate_s:
+            self._due_check = True
 
-    def data_clock(self) -> float | None:
-        """The time up to which every live input stream has delivered, s (None: no live stream).
+    def _period_ns(self) -> int:
+        P = max(int(round(float(self.get_parameter("publish_period_s").value) * 1e9)), 1)
+        if P != self.period_ns:  # a new period: the boundaries change; start again from the data
+            self.period_ns, self.next_k, self._gate_s = P, None, -math.inf
+            for key, cr in self.crossings.items():
+                last = self.latest.get(key)
+                cr.clear()
+                if last is not None:
+                    cr.append((last[2] // P, last[2]))
+        return P
 
-        Evaluations wait for the slowest stream that is alive (a message within ``stale_wall_s`` of wall
-        time) unless it lags the median stream by more than ``max_lag_s``: such a stream shows as STALE
-        instead of holding the others back. (A single sample stamped far ahead never gets here: the core
-        holds it until the next sample says whether it was an outlier, :mod:`vtwin.ops.monitor`.) Driven by the data, not by /clock, the evaluations see the same samples
-        live and on replay however busy the node is (a DDS reader queues its samples, /clock keeps only the
-        newest)."""
+    def participating(self) -> list | None:
+        """The stream keys an evaluation waits for (None: no live stream, or start-up).
+
+        Streams that are alive (a message within ``stale_wall_s`` of wall time), except one more than
+        ``max_lag_s`` behind or ahead of the median stream: such a stream shows as STALE (or, ahead, is judged
+        at the others' time) instead of holding the others back. (A single sample stamped far ahead never
+        gets here: the core holds it until the next sample says whether it was an outlier,
+        :mod:`vtwin.ops.monitor`.) Driven by the data, not by /clock, the evaluations see the same samples
+        live and on replay however busy the node is (a DDS reader queues its samples, /clock keeps only
+        the newest)."""
         wall = time.monotonic()
         stale_wall = float(self.get_parameter("stale_wall_s").value)
-        alive = [t for t, w in self.latest.values() if wall - w <= stale_wall]
+        alive = {k: t for k, (t, w, _) in self.latest.items() if wall - w <= stale_wall}
         if not alive:
             return None
         if self.first_rx is not None and wall - self.first_rx <= stale_wall and self._streams_missing():
             return None  # start-up: a published stream has not delivered yet (wait for it, at most stale_wall_s)
         # the reference is the (upper) median stream, not the newest: one stream whose clock jumped ahead
         # (issue 16) must not push the others out as lagging and the evaluations into its future
-        ref = sorted(alive)[len(alive) // 2]
+        ref = sorted(alive.values())[len(alive) // 2]
         max_lag = float(self.get_parameter("max_lag_s").value)
-        return min(t for t in alive if ref - t <= max_lag)
+        return [k for k, t in alive.items() if abs(ref - t) <= max_lag]
+
+    def _due_instants(self, keys) -> list:
+        """The evaluation instants (s) that the participating streams ``keys`` have completed, in order."""
+        P = self._period_ns()
+        crs = [self.crossings.get(k) or () for k in keys]
+        newest_ns = min(self.latest[k][2] for k in keys)
+        if self.next_k is None:  # the first evaluation: the latest boundary every stream has passed
+            firsts = [cr[0][0] for cr in crs if cr]
+            if len(firsts) < len(crs):
+                return []
+            self.next_k = max(firsts)
+        # after a pause the node catches up at most MAX_CATCH_UP boundaries
+        self.next_k = max(self.next_k, newest_ns // P - MAX_CATCH_UP + 1)
+        out = []
+        while len(out) < MAX_CATCH_UP:
+            k = self.next_k
+            T = -1
+            for cr in crs:
+                first = next((ns for kk, ns in cr if kk >= k), None)
+                if first is None:  # this stream has not reached the boundary yet
+                    self._gate_s = k * P * 1e-9
+                    return out
+                T = max(T, first)
+            if newest_ns < T:  # a stream has passed the boundary but not yet the instant
+                self._gate_s = k * P * 1e-9
+                return out
+            out.append(T * 1e-9)
+            self.next_k = T // P + 1
+            for cr in crs:  # forget crossings before the next boundary
+                while len(cr) > 1 and cr[1][0] <= self.next_k:
+                    cr.popleft()
+        self._gate_s = self.next_k * P * 1e-9
+        return out
 
     def _streams_missing(self) -> bool:
         """A data topic we subscribe to has a publisher but no accepted sample yet."""
@@ -294,47 +402,41 @@ class MotionMonitorNode(Node):
         self._seen(key, ns, self.monitor.add_relative(point, ns * 1e-9, v[2], frame=frame))
 
     # ------------------------------------------------------------------ evaluation
-    def _maybe_evaluate(self):
-        """Evaluate at every multiple of publish_period_s that the data clock (:meth:`data_clock`) has passed,
-        so that live and replay evaluate the same windows; and at least every max(period, 1 s) of wall
-        time, so that a dead input still produces (STALE) statuses."""
+    def _maybe_evaluate(self, from_data: bool = False):
+        """Evaluate at every instant the data have completed (module docstring), called after each batch of
+        messages; and, from the timer, at least every max(period, 1 s) of wall time, so that a dead input
+        still produces (STALE) statuses."""
         period = float(self.get_parameter("publish_period_s").value)
         wall = time.monotonic()
-        due_wall = wall - self.last_eval_wall >= max(period, 1.0)
+        due_wall = not from_data and wall - self.last_eval_wall >= max(period, 1.0)
         if self.monitor is None:
             if due_wall:
                 self.last_eval_wall = wall
                 self._publish_waiting()
             return
-        now = self.data_clock()
-        if now is None:  # no live input: re-evaluate the last instant for liveness (all STALE)
-            if not due_wall:
-                return
-            if not math.isfinite(self.last_eval_t):
-                self.last_eval_wall = wall
-                self._publish_waiting("waiting for data")
-                return
-            times = [self.last_eval_t]
-        else:
-            if math.isfinite(self.last_eval_t) and now < self.last_eval_t - max(2.0 * period, 1.0):
+        keys = self.participating()
+        times = []
+        if keys:
+            newest = min(self.latest[k][0] for k in keys)
+            if math.isfinite(self.last_eval_t) and newest < self.last_eval_t - max(2.0 * period, 1.0):
                 # the data clock went back (a replay started again, a logger restarted: the core follows each
                 # stream's restart, vtwin.ops.monitor): evaluate from the new time instead of waiting until it
                 # passes the old one
-                self.get_logger().warning(f"data clock went back from {self.last_eval_t:.3f} s to {now:.3f} s: "
+                self.get_logger().warning(f"data clock went back from {self.last_eval_t:.3f} s to {newest:.3f} s: "
                                           "evaluations restart")
                 self.last_eval_t = -math.inf
+                self.next_k, self._gate_s = None, -math.inf
                 self._count("monitor", "clock_restart")
-            k = math.floor(now / period + 1e-9)
-            if math.isfinite(self.last_eval_t) and k * period > self.last_eval_t + 1e-9:
-                # every boundary passed since the last evaluation, in order (at most MAX_CATCH_UP)
-                k0 = max(round(self.last_eval_t / period) + 1, k - MAX_CATCH_UP + 1)
-                times = [j * period for j in range(k0, k + 1)]
-            elif not math.isfinite(self.last_eval_t):
-                times = [k * period]
-            elif due_wall:
-                times = [self.last_eval_t]
-            else:
+            times = self._due_instants(keys)
+        if not times:
+            if not due_wall:
                 return
+            if not math.isfinite(self.last_eval_t):  # no live input and nothing evaluated yet
+                if not keys:
+                    self.last_eval_wall = wall
+                    self._publish_waiting("waiting for data")
+                return
+            times = [self.last_eval_t]  # re-evaluate the last instant for liveness (STALE if the input died)
         self.last_eval_wall = wall
         for t_eval in times:
             self.last_eval_t = t_eval
@@ -345,14 +447,9 @@ class MotionMonitorNode(Node):
                 self.get_logger().error(f"evaluation at t = {t_eval:.3f} s failed: {type(exc).__name__}: {exc}")
 
     def _publish_waiting(self, why: str = "waiting for /vessel/description"):
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        st = DiagnosticStatus(name="motion_monitor/input", hardware_id="", level=DiagnosticStatus.STALE,
-                              message=why)
-        st.values = [KeyValue(key=f"rejected_{k}_{r}", value=str(n)) for k, d in self.rejected.items()
-                     for r, n in d.items()]
-        arr.status = [st]
-        self.pub_diag.publish(arr)
+        values = [(f"rejected_{k}_{r}", str(n)) for k, d in self.rejected.items() for r, n in d.items()]
+        self.pub_diag.publish(diagnostic_array_message(self.get_clock().now().nanoseconds,
+                                                       [(STALE, "motion_monitor/input", why, "", values)]))
 
     def evaluate_and_publish(self, now: float):
         rep = self.monitor.evaluate(now)
@@ -363,9 +460,9 @@ class MotionMonitorNode(Node):
         clock = self.get_clock().now().nanoseconds * 1e-9
         behind = clock - now if clock > 0 else 0.0
         late = behind > float(self.get_parameter("late_after_s").value)
-        arr = DiagnosticArray()
-        arr.header.stamp = _stamp(now)  # the time the window statistics refer to (data clock)
+        stamp_ns = max(int(round(now * 1e9)), 0)  # the time the window statistics refer to (data clock)
         hw = self.vessel.name
+        statuses = []
         for r in rep.results:
             level = "STALE" if (dead or late) else r.level
             c = r.criterion
@@ -376,29 +473,30 @@ class MotionMonitorNode(Node):
                 msg = f"late: this evaluation is {behind:.1f} s behind the clock; " + msg
             elif rep.warming_up:
                 msg = f"warming up ({rep.filled_s:.0f} of {rep.window_s:.0f} s); " + msg
-            st = DiagnosticStatus(name=f"motion_monitor/{r.name}", hardware_id=hw, level=LEVELS.get(level, 3),
-                                  message=msg[:500])
-            st.values = [KeyValue(key=k, value=v) for k, v in (
-                ("value", _num(r.value)), ("limit", _num(r.limit)), ("unit", c.si_unit),
-                ("utilisation", _num(r.utilisation)), ("window_s", _num(rep.window_s)),
-                ("filled_s", _num(rep.filled_s)), ("warming_up", "true" if rep.warming_up else "false"),
-                ("age_s", _num(r.age_s)), ("statistic", c.statistic), ("channel", c.channel),
-                ("display_unit", c.unit), ("source", c.source[:300]))]
-            arr.status.append(st)
-        inp = DiagnosticStatus(name="motion_monitor/input", hardware_id=hw,
-                               level=DiagnosticStatus.STALE if dead else (
-                                   DiagnosticStatus.WARN if (rep.malformed or self.rejected) else DiagnosticStatus.OK),
-                               message=("no input" if dead else
-                                        f"{sum(sum(d.values()) for d in rep.malformed.values())} malformed samples "
-                                        f"rejected"))
-        inp.values = ([KeyValue(key=f"malformed_{k}_{reason}", value=str(n))
+            key = (r.name, c.limit, rep.window_s)
+            tail = self._tails.get(key)
+            if tail is None:  # what a status repeats at every evaluation: serialised once
+                if len(self._tails) > 4096:
+                    self._tails.clear()
+                tail = self._tails[key] = KeyValues((
+                    ("limit", _num(r.limit)), ("unit", c.si_unit), ("window_s", _num(rep.window_s)),
+                    ("statistic", c.statistic), ("channel", c.channel), ("display_unit", c.unit),
+                    ("source", c.source[:300])))
+            statuses.append((LEVELS.get(level, 3), f"motion_monitor/{r.name}", msg[:500], hw, (
+                ("value", _num(r.value)), ("utilisation", _num(r.utilisation)), ("filled_s", _num(rep.filled_s)),
+                ("warming_up", "true" if rep.warming_up else "false"), ("age_s", _num(r.age_s))), tail))
+        inp_level = (STALE if dead else (WARN if (rep.malformed or self.rejected) else OK))
+        inp_msg = ("no input" if dead else
+                   f"{sum(sum(d.values()) for d in rep.malformed.values())} malformed samples rejected")
+        inp_values = ([(f"malformed_{k}_{reason}", str(n))
                        for k, d in sorted(rep.malformed.items()) for reason, n in sorted(d.items())]
-                      + [KeyValue(key=f"rejected_{k}_{reason}", value=str(n))
+                      + [(f"rejected_{k}_{reason}", str(n))
                          for k, d in sorted(self.rejected.items()) for reason, n in sorted(d.items())]
-                      + [KeyValue(key=f"samples_{k}", value=str(n)) for k, n in sorted(rep.samples.items())]
-                      + [KeyValue(key=f"gaps_{k}", value=str(n)) for k, n in sorted(rep.gaps.items())])
-        arr.status.append(inp)
-        self.pub_diag.publish(arr)
+                      + [(f"samples_{k}", str(n)) for k, n in sorted(rep.samples.items())]
+                      + [(f"gaps_{k}", str(n)) for k, n in sorted(rep.gaps.items())])
+        statuses.append((inp_level, "motion_monitor/input", inp_msg, hw, inp_values))
+        # packed here (vtwin_recording.recording): building and serialising 140 rclpy statuses took 10 ms
+        self.pub_diag.publish(diagnostic_array_message(stamp_ns, statuses))
         self.last_report = rep
         self.pub_op.publish(String(data=json.dumps(json_safe(self._operability(rep, now, dead or late)),
                                                    allow_nan=False)))
@@ -448,13 +546,6 @@ class MotionMonitorNode(Node):
         self.advisor.trend_window_s = float(self.get_parameter("trend_window_s").value)
         return self.advisor.document(rep, now, stale=stale, sea=sea,
                                      prediction=pr.to_json() if pr is not None else None, note=note)
-
-
-def _stamp(t_s: float):
-    from builtin_interfaces.msg import Time
-
-    ns = max(int(round(t_s * 1e9)), 0)
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def main(argv=None) -> int:

@@ -366,6 +366,70 @@ def string_message(text: str) -> bytes:
     return _pack_string(text)
 
 
+def _cdr_strings(out: bytearray, pos: int, texts) -> int:
+    """Append CDR strings (each 4-aligned: length incl. NUL, bytes, NUL) at body offset pos; the new pos."""
+    pack = struct.pack
+    for text in texts:
+        b = text.encode()
+        pad = -pos % 4
+        out += b"\x00" * pad + pack("<I", len(b) + 1) + b + b"\x00"
+        pos += pad + 5 + len(b)
+    return pos
+
+
+class KeyValues:
+    """A fixed tail of a DiagnosticStatus's values, serialised once (:func:`diagnostic_array_message`):
+    a monitor's statuses repeat their unit, statistic, channel and source at every evaluation."""
+
+    __slots__ = ("n", "data")
+
+    def __init__(self, pairs):
+        pairs = [(str(k), str(v)) for k, v in pairs]
+        out = bytearray()
+        _cdr_strings(out, 0, [x for kv in pairs for x in kv])
+        self.n, self.data = len(pairs), bytes(out)
+
+
+def diagnostic_array_message(stamp_ns: int, statuses, frame_id: str = "") -> bytes:
+    """CDR bytes of a diagnostic_msgs/msg/DiagnosticArray, byte for byte rosbags' serialisation, several
+    times faster than building rclpy objects and serialising them (a monitor's 140-status array: about
+    1 against 10 ms, less with :class:`KeyValues` tails).
+
+    Parameters
+    ----------
+    stamp_ns : int
+        Header stamp, ns (>= 0).
+    statuses : iterable of (level, name, message, hardware_id, values[, tail])
+        ``level`` an int 0-3 (OK, WARN, ERROR, STALE), ``values`` a sequence of (key, value) strings and
+        ``tail`` a :class:`KeyValues` appended after them.
+    frame_id : str
+        Header frame id.
+    """
+    out = bytearray(_CDR_LE)
+    pack = struct.pack
+    sec, nsec = divmod(int(stamp_ns), _NS)
+    out += pack("<iI", sec, nsec)
+    pos = _cdr_strings(out, 8, (frame_id,))  # pos: offset from the end of the encapsulation header
+    statuses = list(statuses)
+    pad = -pos % 4
+    out += b"\x00" * pad + pack("<I", len(statuses))
+    pos += pad + 4
+    for st in statuses:
+        level, name, message, hardware_id, values = st[:5]
+        tail = st[5] if len(st) > 5 else None
+        out.append(int(level) & 0xFF)
+        pos = _cdr_strings(out, pos + 1, (name, message, hardware_id))
+        pad = -pos % 4
+        out += b"\x00" * pad + pack("<I", len(values) + (tail.n if tail is not None else 0))
+        pos += pad + 4
+        pos = _cdr_strings(out, pos, [x for kv in values for x in kv])
+        if tail is not None and tail.n:
+            pad = -pos % 4  # the tail was serialised from an aligned offset: its padding holds here too
+            out += b"\x00" * pad + tail.data
+            pos += pad + len(tail.data)
+    return bytes(out)
+
+
 def decode_stamped(data, n_f64: int):
     """(stamp ns, frame id, n_f64 float64 values) of one serialised stamped fixed-layout message
     (PoseStamped 7, TwistStamped 6, Imu 37, PointStamped 3 values after the header); ValueError if

@@ -74,7 +74,7 @@ concatenation per evaluate.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Mapping
 
 import numpy as np
@@ -84,6 +84,7 @@ from vtwin.ops.criteria import WATCH_CHANNELS, ChannelStatistics, CriteriaSet, C
 from vtwin.base.errors import RecordingError, VtwinError
 from vtwin.dynamics.leg_impact import IMPACT_CHANNELS as _IMPACT
 from vtwin.hydro.vessel import vessel_from_text
+from vtwin.ops.running import RunningChannel
 
 __all__ = [
     "VESSEL_CHANNELS", "POINT_CHANNELS", "LEVELS", "MonitorConfigError", "MonitorConfig", "MonitorResult",
@@ -361,7 +362,7 @@ class _Buffer:
     """Time-stamped samples of one source: ``t[start:end]``, ``v[start:end]`` (contiguous)."""
 
     __slots__ = ("t", "v", "start", "end", "width", "last_t", "count", "horizon", "key", "held_t", "held_row",
-                 "held_back")
+                 "held_back", "shifted", "restarts")
 
     def __init__(self, width: int, horizon_s: float, key: str, capacity: int = 1024):
         self.t = np.empty(capacity)
@@ -376,6 +377,8 @@ class _Buffer:
         self.held_t = None  # a sample far ahead of (or behind) the previous one, waiting for the next
         self.held_row = None
         self.held_back = False  # the held sample is behind: a possible clock restart (module docstring)
+        self.shifted = 0  # rows slid off the front by _room (vtwin.ops.running follows them)
+        self.restarts = 0  # clock restarts: the rows before ``start`` are another stream's
 
     def __len__(self):
         return self.end - self.start
@@ -393,6 +396,7 @@ class _Buffer:
             t, v = self.t, self.v
         t[:live] = self.t[self.start:self.end]
         v[:live] = self.v[self.start:self.end]
+        self.shifted += self.start
         self.t, self.v, self.start, self.end = t, v, 0, live
 
     def append(self, t: float, row) -> None:
@@ -422,12 +426,15 @@ class _Buffer:
         if self.end > self.start and self.t[self.start] < t_min:
             self.start += int(np.searchsorted(self.t[self.start:self.end], t_min, "left"))
 
+    def rows(self, lo: float, hi: float) -> tuple[int, int]:
+        """Array rows [i, j) of the samples with lo <= t <= hi."""
+        t = self.t[self.start:self.end]
+        return (self.start + int(np.searchsorted(t, lo, "left")), self.start + int(np.searchsorted(t, hi, "right")))
+
     def view(self, lo: float, hi: float):
         """(t, v) of the samples with lo <= t <= hi (views, not copies)."""
-        t = self.t[self.start:self.end]
-        i = int(np.searchsorted(t, lo, "left"))
-        j = int(np.searchsorted(t, hi, "right"))
-        return t[i:j], self.v[self.start + i:self.start + j]
+        i, j = self.rows(lo, hi)
+        return self.t[i:j], self.v[i:j]
 
 
 def _unwrap_pose(buf: _Buffer, row):
@@ -542,6 +549,7 @@ class MotionMonitor:
         self._max_gap = cfg.max_gap_s
         self._world = cfg.world_frame
         self._sea_cache = (None, None)  # (key, value)
+        self._running: dict = {}  # (location, channel) -> (buffer, RunningChannel) or None (vtwin.ops.running)
 
     # ------------------------------------------------------------------ bookkeeping
     def _bad(self, key: str, reason: str, n: int = 1) -> bool:
@@ -583,6 +591,7 @@ class MotionMonitor:
             if h < t <= h + self._max_gap:
                 self._bad(buf.key, "clock_restart")
                 buf.start = buf.end
+                buf.restarts += 1
                 buf.last_t = -math.inf
                 buf.append(h, buf.held_row)
             else:
@@ -1007,14 +1016,71 @@ class MotionMonitor:
         cache[k] = got
         return got
 
+    def _runner(self, location, channel):
+        """(buffer, RunningChannel) of a channel the prefix sums serve (made on first use), or None: ``vel_z``
+        and the impact channels (central differences) are computed from the window as before."""
+        k = (location, channel)
+        if k in self._running:
+            return self._running[k]
+        got = None
+        if location == "vessel":
+            if channel in VESSEL_CHANNELS[:6]:
+                c = VESSEL_CHANNELS.index(channel)
+                got = (self._pose, RunningChannel(lambda b, i, j, c=c: b.v[i:j, c]))
+            elif channel == "inclination":
+                got = (self._pose, RunningChannel(lambda b, i, j: _inclination(b.v[i:j])))
+        elif channel in WATCH_CHANNELS:
+            buf = self._rel.get(location)
+            if buf is not None:
+                if channel == "rel_z":
+                    got = (buf, RunningChannel(lambda b, i, j: b.v[i:j, 0]))
+                else:
+                    got = (buf, RunningChannel(lambda b, i, j, c=self.clearance[location]: c - b.v[i:j, 0]))
+        elif location in self.offsets and channel in ("acc_x", "acc_y", "acc_z"):
+            ax = "xyz".index(channel[-1])
+            g = self.g if ax == 2 else 0.0
+            got = (self._imu[location], RunningChannel(lambda b, i, j, ax=ax, g=g: b.v[i:j, ax] - g,
+                                                       weighted=channel == "acc_z"))
+        elif location in self.offsets and channel == "disp_z":
+            got = (self._pose, RunningChannel(lambda b, i, j, r=self.offsets[location]: _disp_z(b.v[i:j], r)))
+        self._running[k] = got
+        return got
+
+    def _running_window(self, cache, location, channel, now):
+        """(t, x, newest) of the window from the running arrays, or None: not served, no sample in the window,
+        or one that is not finite (the window path then says what the channel has)."""
+        got = self._runner(location, channel)
+        if got is None:
+            return None
+        buf, rc = got
+        if ("_sync", id(rc)) not in cache:  # once per evaluate
+            rc.sync(buf)
+            cache[("_sync", id(rc))] = True
+        rows = cache.get(("_rows", id(buf)))
+        if rows is None:
+            lo, hi = self._window(now)
+            i0, i1 = buf.rows(lo, hi)
+            rows = cache[("_rows", id(buf))] = (i0, i1, buf.t[i0:i1])  # one stamp view per buffer (_steps)
+        i0, i1, tv = rows
+        if i1 <= i0 or not rc.covers(i0) or not rc.finite(i0, i1):
+            return None
+        cache[("_fast", location, channel)] = (rc, i0, i1)
+        return tv, rc.x[i0:i1], float(tv[-1])
+
     def _compute_channel(self, cache, location, channel, now):
         """(t, x, newest) of a channel in the window; (None, None, newest) without samples there.
 
         ``newest`` is the stamp of the newest usable sample at or before ``now`` (the window's last),
         else the newest ever accepted (all expired: the channel went quiet), else None (never seen).
-        A stamp ahead of ``now`` is not counted as fresh.
+        A stamp ahead of ``now`` is not counted as fresh.  Served by the running prefix sums where they
+        can (:meth:`_runner`), else computed from the window.
         """
         none = (None, None, None)
+        if not (channel in ("acc_x", "acc_y", "acc_z") and location in self._imu_seen
+                and not self._imu_seen[location]["xyz".index(channel[-1])]):
+            fast = self._running_window(cache, location, channel, now)
+            if fast is not None:
+                return fast
         if location == "vessel":
             if channel not in VESSEL_CHANNELS:
                 return none
@@ -1126,8 +1192,14 @@ class MotionMonitor:
         if sk in cache:
             return cache[sk]
         t, x, _ = self._channel(cache, location, channel, now)
+        fast = cache.get(("_fast", location, channel))
         if t is None:
             s = None
+        elif fast is not None:
+            rc, i0, i1 = fast
+            s = rc.statistics(self._running[(location, channel)][0].t, i0, i1)
+            if s is not None and rc.weighted and s.weighted_rms is None:  # the filter cannot give it here
+                s = replace(s, weighted_rms=weighted_rms(t, x, dt=self._steps(cache, t)[0]))
         else:
             dt = self._steps(cache, t)[0]
             s = window_statistics(t, x, weighted=(channel == "acc_z"), dt=dt)
@@ -1244,6 +1316,18 @@ class MotionMonitor:
         return {**est, "probe": best, "xy_m": list(xy) if xy is not None else None, "age_s": now - float(t[-1])}
 
 
+def _inclination(P: np.ndarray) -> np.ndarray:
+    """Tilt of the deck normal, arccos(cos(roll) cos(pitch)), of pose rows (rad)."""
+    return np.arccos(np.clip(np.cos(P[:, 4]) * np.cos(P[:, 3]), -1.0, 1.0))
+
+
+def _disp_z(P: np.ndarray, r) -> np.ndarray:
+    """Vertical displacement of a point at rest offset r, of pose rows (m): z + (R r)_z - r_z."""
+    sr, cr = np.sin(P[:, 3]), np.cos(P[:, 3])
+    sp, cp = np.sin(P[:, 4]), np.cos(P[:, 4])
+    return P[:, 2] + (-sp) * r[0] + (cp * sr) * r[1] + (cp * cr - 1.0) * r[2]
+
+
 def _unwrap1(a: float, prev: float) -> float:
     d = a - prev
     if d > math.pi or d < -math.pi:
@@ -1294,7 +1378,7 @@ def _impact_uncached(vessel):
 
 def monitor_recording(recording, criteria: CriteriaSet, config: MonitorConfig | None = None, *,
                       every_s: float | None = 1.0, vessel=None, t_start_s: float | None = None,
-                      t_end_s: float | None = None) -> list[MonitorReport]:
+                      t_end_s: float | None = None, at_samples: bool = False) -> list[MonitorReport]:
     """Evaluate a monitor along a recording as the live node would.
 
     Before each evaluation at ``now`` the samples with stamps in (previous now, now] are added
@@ -1313,6 +1397,11 @@ def monitor_recording(recording, criteria: CriteriaSet, config: MonitorConfig | 
         Default: parsed from ``recording.vessel_yaml``.
     t_start_s, t_end_s : float, optional
         First and last evaluation times; default first stamp + ``every_s`` and the last stamp.
+    at_samples : bool
+        Move each evaluation from its boundary ``b`` to the instant the live node evaluates it
+        (``motion_monitor.monitor_node``): the latest, over the streams that reach ``b``, of each stream's
+        first stamp at or after ``b``; boundaries at or before the previous instant are skipped. With
+        ``t_start_s`` a multiple of ``every_s`` (the node's ``publish_period_s``) the reports are the node's.
 
     Returns
     -------
@@ -1360,6 +1449,8 @@ def monitor_recording(recording, criteria: CriteriaSet, config: MonitorConfig | 
         start = t0 + every_s if t_start_s is None else float(t_start_s)
         n_eval = int(math.floor((end - start) / every_s + 1e-9)) + 1
         times = start + every_s * np.arange(max(n_eval, 0))
+        if at_samples:
+            times = _sample_instants(times, [s[0] for s in streams])
     done = [0] * len(streams)
     reports = []
     for now in times:
@@ -1373,3 +1464,28 @@ def monitor_recording(recording, criteria: CriteriaSet, config: MonitorConfig | 
                 done[k] = j
         reports.append(mon.evaluate(float(now)))
     return reports
+
+
+def _sample_instants(boundaries, stamps) -> np.ndarray:
+    """The live node's evaluation instants for these boundaries (:func:`monitor_recording`, ``at_samples``).
+
+    Arithmetic in integer nanoseconds, as the node's (stamps of float seconds are rounded to ns).
+    """
+    ends = []
+    for t in stamps:
+        t = np.asarray(t, float)
+        t = t[np.isfinite(t)]
+        if t.shape[0]:
+            ns = np.round(t * 1e9).astype(np.int64)
+            ends.append(np.maximum.accumulate(ns))  # a stamp behind its predecessor is refused live
+    out, last = [], None
+    for b in boundaries:
+        b_ns = int(round(float(b) * 1e9))
+        if last is not None and b_ns <= last:
+            continue
+        firsts = [int(m[i]) for m in ends if (i := int(np.searchsorted(m, b_ns, "left"))) < m.shape[0]]
+        if not firsts:
+            break
+        last = max(firsts)
+        out.append(last * 1e-9)
+    return np.array(out)
