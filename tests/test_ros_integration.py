@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -427,65 +428,89 @@ def test_monitor_survives_malformed_messages(env, probe, tmp_path):
         assert mon.stop() == 0, mon.text()[-3000:]
 
 
+class _Feed:
+    """Publishes the wtiv description, /vessel/pose and P1's Imu from the test's probe node (the live tests of
+    issue 16), stamped with the time it is told; ``evaluations()`` lists the monitor's arrays received."""
+
+    def __init__(self, probe):
+        from geometry_msgs.msg import PoseStamped
+        from sensor_msgs.msg import Imu
+        from std_msgs.msg import String
+        from vessel_sim.ros_common import DATA, LATCHED
+        from vtwin.hydro.vessel import load_vessel
+
+        self.probe, self.Pose, self.Imu = probe, PoseStamped, Imu
+        self.desc = probe.create_publisher(String, "/vessel/description", LATCHED)
+        self.pose = probe.create_publisher(PoseStamped, "/vessel/pose", DATA)
+        self.imu = probe.create_publisher(Imu, "/vessel/points/P1_main_crane_rest/imu", DATA)
+        self.desc.publish(String(data=load_vessel("wtiv").text))
+        assert spin_until(probe, lambda: self.pose.get_subscription_count() > 0
+                          and self.imu.get_subscription_count() > 0, 20)
+        spin_until(probe, lambda: False, 1.0)
+        self.t0 = float(int(time.time()))
+        self.sent = 0
+
+    @staticmethod
+    def _stamp(msg, t):
+        msg.header.stamp.sec = int(t)
+        msg.header.stamp.nanosec = int(round((t % 1) * 1e9))
+
+    def publish(self, t, imu_t=None, spin_s=0.05):
+        """One pose and one Imu at data time t (the Imu stamped imu_t if given), then spin spin_s."""
+        m = self.Pose()
+        m.header.frame_id = "world"
+        self._stamp(m, t)
+        m.pose.orientation.w = 1.0
+        m.pose.position.z = 0.2 * math.sin(t)
+        self.pose.publish(m)
+        k = self.Imu()
+        k.header.frame_id = "P1_main_crane_rest"
+        self._stamp(k, t if imu_t is None else imu_t)
+        k.linear_acceleration.z = 9.81 + 0.05 * math.sin(t)
+        self.imu.publish(k)
+        self.sent += 1
+        if spin_s:
+            spin_until(self.probe, lambda: False, spin_s)
+
+    def evaluations(self, first: int = 0):
+        """(data time - t0, {status name: status}) of every array since index ``first``."""
+        out = []
+        for d in self.probe.diag[first:]:
+            st = {x.name: x for x in d.status}
+            if "motion_monitor/input" in st:
+                out.append((d.header.stamp.sec + 1e-9 * d.header.stamp.nanosec - self.t0, st))
+        return out
+
+
+def _p1_fresh(ev):
+    """Every P1 status of each evaluation is not STALE (asserts, with the first offenders)."""
+    for t, st in ev:
+        p1 = [x for name, x in st.items() if name.endswith("/P1_main_crane_rest")]
+        assert p1 and all(x.level != 3 for x in p1), (t, [(x.name, x.level, x.message) for x in p1][:3])
+
+
+
 def test_one_future_stamped_sample_does_not_blind_the_monitor(env, probe, tmp_path, figures):
     """The issue-16 probe: one Imu on P1 stamped 100 s ahead. The node used to move its data clock there,
     turn every status STALE for the rest of the run and refuse P1's good samples as non-monotonic. Now the
     sample is dropped as future_stamp and the evaluations carry on with every stream."""
-    from geometry_msgs.msg import PoseStamped
-    from sensor_msgs.msg import Imu
-    from std_msgs.msg import String
-    from vessel_sim.ros_common import DATA, LATCHED
-    from vtwin.hydro.vessel import load_vessel
-
     mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 10.0, "operability": False}, env,
                       tmp_path / "monitor.log")
     try:
         assert mon.wait_for("ready:", 60), mon.text()
-        desc = probe.create_publisher(String, "/vessel/description", LATCHED)
-        pose = probe.create_publisher(PoseStamped, "/vessel/pose", DATA)
-        imu = probe.create_publisher(Imu, "/vessel/points/P1_main_crane_rest/imu", DATA)
-        desc.publish(String(data=load_vessel("wtiv").text))
-        assert spin_until(probe, lambda: pose.get_subscription_count() > 0 and imu.get_subscription_count() > 0, 20)
-        spin_until(probe, lambda: False, 1.0)
-        t0 = float(int(time.time()))
-
-        def stamp(msg, t):
-            msg.header.stamp.sec = int(t)
-            msg.header.stamp.nanosec = int(round((t % 1) * 1e9))
-
+        feed = _Feed(probe)
         n, glitch_at = 360, 60  # 18 s at 20 Hz; the glitch at 3 s
         for i in range(n):
-            t = t0 + 0.05 * i
-            m = PoseStamped()
-            m.header.frame_id = "world"
-            stamp(m, t)
-            m.pose.orientation.w = 1.0
-            m.pose.position.z = 0.2 * math.sin(t)
-            pose.publish(m)
-            k = Imu()
-            k.header.frame_id = "P1_main_crane_rest"
-            stamp(k, t + 100.0 if i == glitch_at else t)
-            k.linear_acceleration.z = 9.81 + 0.05 * math.sin(t)
-            imu.publish(k)
-            spin_until(probe, lambda: False, 0.05)
-
-        def evaluations():
-            out = []
-            for d in probe.diag:
-                st = {x.name: x for x in d.status}
-                if "motion_monitor/input" in st:
-                    out.append((d.header.stamp.sec + 1e-9 * d.header.stamp.nanosec, st))
-            return out
+            t = feed.t0 + 0.05 * i
+            feed.publish(t, imu_t=t + 100.0 if i == glitch_at else None)
         spin_until(probe, lambda: False, 1.0)
-        ev = [(t - t0, st) for t, st in evaluations() if t0 + 4.0 < t <= t0 + 0.05 * (n - 1)]
-        assert len(ev) >= 5, [round(t - t0, 2) for t, _ in evaluations()][-20:]
-        for t, st in ev:  # after the glitch: P1 and the pose are evaluated on the data clock, fresh
-            p1 = [x for name, x in st.items() if name.endswith("/P1_main_crane_rest")]
-            assert p1 and all(x.level != 3 for x in p1), (t, [(x.name, x.level, x.message) for x in p1][:3])
+        ev = [(t, st) for t, st in feed.evaluations() if 4.0 < t <= 0.05 * (n - 1)]
+        assert len(ev) >= 5, [round(t, 2) for t, _ in feed.evaluations()][-20:]
+        _p1_fresh(ev)  # after the glitch: P1 and the pose are evaluated on the data clock, fresh
         inp = _values(ev[-1][1]["motion_monitor/input"])
         assert int(inp.get("malformed_imu/P1_main_crane_rest_future_stamp", 0)) == 1, inp
         assert not any("non_monotonic" in k for k in inp), inp
-        assert max(t for t, _ in evaluations()) < t0 + 0.05 * n + 5.0  # the clock never jumped 100 s ahead
+        assert max(t for t, _ in feed.evaluations()) < 0.05 * n + 5.0  # the clock never jumped 100 s ahead
         figures.update(probe="one Imu stamped 100 s ahead, live node", evaluations_after=len(ev),
                        stale_p1_statuses=0, rejected_as="future_stamp (1)", good_samples_refused=0)
     finally:
@@ -496,63 +521,60 @@ def test_a_replay_started_again_is_followed(env, probe, tmp_path, figures):
     """Fault injection (issue 16, item 3): the stamps of every stream go back to the start (a replay loop, a
     logger restarted). The core follows each stream's restart (clock_restart) and the node evaluates from the
     new time; before, every later sample was refused as non-monotonic and the statuses stayed STALE."""
-    from geometry_msgs.msg import PoseStamped
-    from sensor_msgs.msg import Imu
-    from std_msgs.msg import String
-    from vessel_sim.ros_common import DATA, LATCHED
-    from vtwin.hydro.vessel import load_vessel
-
     mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 10.0, "operability": False}, env,
                       tmp_path / "monitor.log")
     try:
         assert mon.wait_for("ready:", 60), mon.text()
-        desc = probe.create_publisher(String, "/vessel/description", LATCHED)
-        pose = probe.create_publisher(PoseStamped, "/vessel/pose", DATA)
-        imu = probe.create_publisher(Imu, "/vessel/points/P1_main_crane_rest/imu", DATA)
-        desc.publish(String(data=load_vessel("wtiv").text))
-        assert spin_until(probe, lambda: pose.get_subscription_count() > 0 and imu.get_subscription_count() > 0, 20)
-        spin_until(probe, lambda: False, 1.0)
-        t0 = float(int(time.time()))
-
-        def stamp(msg, t):
-            msg.header.stamp.sec = int(t)
-            msg.header.stamp.nanosec = int(round((t % 1) * 1e9))
-
-        def publish_run(n):
-            for i in range(n):
-                t = t0 + 0.05 * i
-                m = PoseStamped()
-                m.header.frame_id = "world"
-                stamp(m, t)
-                m.pose.orientation.w = 1.0
-                m.pose.position.z = 0.2 * math.sin(t)
-                pose.publish(m)
-                k = Imu()
-                k.header.frame_id = "P1_main_crane_rest"
-                stamp(k, t)
-                k.linear_acceleration.z = 9.81 + 0.05 * math.sin(t)
-                imu.publish(k)
-                spin_until(probe, lambda: False, 0.05)
-        publish_run(200)  # 10 s
+        feed = _Feed(probe)
+        for i in range(200):  # 10 s
+            feed.publish(feed.t0 + 0.05 * i)
         first = len(probe.diag)
-        publish_run(240)  # the same clock again, 12 s
+        for i in range(240):  # the same clock again, 12 s
+            feed.publish(feed.t0 + 0.05 * i)
         spin_until(probe, lambda: False, 1.0)
-        again = []
-        for d in probe.diag[first:]:
-            st = {x.name: x for x in d.status}
-            t = d.header.stamp.sec + 1e-9 * d.header.stamp.nanosec
-            if "motion_monitor/input" in st and t0 + 5.0 < t <= t0 + 11.9:
-                again.append((t - t0, st))
-        assert len(again) >= 4, [round(d.header.stamp.sec - t0, 1) for d in probe.diag[first:]][-20:]
-        for t, st in again:  # the second run is evaluated on its own (restarted) clock, fresh
-            p1 = [x for name, x in st.items() if name.endswith("/P1_main_crane_rest")]
-            assert p1 and all(x.level != 3 for x in p1), (t, [(x.name, x.level, x.message) for x in p1][:3])
+        again = [(t, st) for t, st in feed.evaluations(first) if 5.0 < t <= 11.9]
+        assert len(again) >= 4, [round(t, 1) for t, _ in feed.evaluations(first)][-20:]
+        _p1_fresh(again)  # the second run is evaluated on its own (restarted) clock, fresh
         inp = _values(again[-1][1]["motion_monitor/input"])
         assert int(inp.get("malformed_imu/P1_main_crane_rest_clock_restart", 0)) == 1, inp
         assert int(inp.get("malformed_pose_clock_restart", 0)) == 1, inp
         figures.update(probe="every stream's clock back to the start (replay loop), live node",
                        evaluations_in_second_run=len(again), stale_p1_statuses=0,
                        restarts_followed="pose, imu/P1 (clock_restart 1 each)")
+    finally:
+        assert mon.stop() == 0, mon.text()[-3000:]
+
+
+def test_a_burst_of_ten_times_the_rate_is_taken_whole(env, probe, tmp_path, figures):
+    """Fault injection (issue 16, item 3): 20 Hz, then 200 Hz for 3 s of data, then 20 Hz again. Every sample is
+    accepted, none refused, the evaluations keep one per second of data time and the statuses stay fresh."""
+    mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 10.0, "operability": False}, env,
+                      tmp_path / "monitor.log")
+    try:
+        assert mon.wait_for("ready:", 60), mon.text()
+        feed = _Feed(probe)
+        t = feed.t0
+        for rate, dur in ((20.0, 8.0), (200.0, 3.0), (20.0, 5.0)):
+            for i in range(int(rate * dur)):
+                t += 1.0 / rate
+                feed.publish(t, spin_s=1.0 / rate)
+        spin_until(probe, lambda: False, 1.5)
+        ev = feed.evaluations()
+        # the first array of each instant (a node whose input is slower than the wall clock repeats its last
+        # instant once a wall second for liveness: the Python publisher here is, at 200 Hz)
+        late = list({round(t, 6): (t, st) for t, st in reversed(ev) if 6.5 < t <= 15.5}.values())[::-1]
+        assert len(late) >= 8, [round(t, 2) for t, _ in ev][-20:]
+        stamps = [t for t, _ in late]
+        # one evaluation per second of data (at the first sample after each second): 10x the samples make no
+        # extra ones and skip none
+        assert all(0.9 < b - a < 1.1 for a, b in zip(stamps, stamps[1:])), stamps
+        _p1_fresh(late)
+        inp = _values(ev[-1][1]["motion_monitor/input"])
+        assert int(inp["samples_pose"]) == feed.sent and int(inp["samples_imu/P1_main_crane_rest"]) == feed.sent, inp
+        assert not any(k.startswith(("malformed_", "rejected_")) for k in inp), inp
+        figures.update(probe="a burst of 10x the rate (20 -> 200 -> 20 Hz for 3 s), live node", samples_sent=feed.sent,
+                       samples_accepted=int(inp["samples_pose"]), evaluations_during_and_after=len(late),
+                       stale_p1_statuses=0)
     finally:
         assert mon.stop() == 0, mon.text()[-3000:]
 
@@ -606,6 +628,157 @@ def test_vtwin_up_end_to_end_on_loopback(env, tmp_path):
     assert summ["message_counts"].get("/diagnostics", 0) >= 20
     assert (tmp_path / "up_test" / "metadata.yaml").exists()
     assert res.get("rrd") and (tmp_path / "up_test.rrd").stat().st_size > 10000
+
+
+def _node_pid(module: str, env) -> int | None:
+    """PID of the node process running ``module`` in this test's ROS domain (the launcher's child)."""
+    import os
+
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().split(b"\0")
+            envs = (d / "environ").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if module.encode() in cmd and f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}".encode() in envs \
+                and int(d.name) != os.getpid():
+            return int(d.name)
+    return None
+
+
+def _count_on_disk(bag: Path, topic: str) -> int:
+    """Messages of a topic the recorder's metadata.yaml says are on disk (it rewrites it every second)."""
+    import yaml
+
+    try:
+        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        return sum(t["message_count"] for t in info["topics_with_message_count"] if t["topic_metadata"]["name"] == topic)
+    except (OSError, TypeError, KeyError, yaml.YAMLError):
+        return 0
+
+
+def _wait(cond, timeout_s: float) -> bool:
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if cond():
+            return True
+        time.sleep(0.3)
+    return False
+
+
+def test_vtwin_up_starts_a_killed_monitor_and_recorder_again(env, tmp_path, figures):
+    """kill -9 of the monitor, then of the recorder, under a live `vtwin up` (issue 16, item 3): each is started
+    again; the monitor's statuses resume (fresh, warming up: never a stale OK), the recording goes on in NAME.2,
+    the killed recorder's bag is repaired into a checked copy, and the run exits 1 listing the restarts."""
+    import os
+    import threading
+
+    from vtwin_recording.bag import check_bag
+    from vtwin_recording.recording import read_recording, typestore
+
+    p = subprocess.Popen([str(ROOT / "vtwin"), "up", "--real-time-factor", "5", "--window-s", "30", "--record",
+                          "live", "--bags-dir", str(tmp_path), "--no-rrd", "--json"], env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    lines: list = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(p.stdout.readline, "")), daemon=True)
+    reader.start()
+    first, second = tmp_path / "live", tmp_path / "live.2"
+    try:
+        assert _wait(lambda: _count_on_disk(first, "/diagnostics") >= 10, 150), lines[-20:]
+        mon = _node_pid("motion_monitor.monitor_node", env)
+        assert mon is not None
+        os.kill(mon, signal.SIGKILL)
+        t_kill_mon = time.monotonic()
+        assert _wait(lambda: any("monitor exited with code -9 (killed); started again" in x for x in lines), 30), lines
+        n0 = _count_on_disk(first, "/diagnostics")
+        assert _wait(lambda: _count_on_disk(first, "/diagnostics") >= n0 + 10, 90), lines[-20:]  # statuses resume
+        mon_back_s = time.monotonic() - t_kill_mon
+        rec = _node_pid("vessel_sim.recorder_node", env)
+        os.kill(rec, signal.SIGKILL)
+        t_kill_rec = time.monotonic()
+        assert _wait(lambda: _count_on_disk(second, "/vessel/pose") >= 100, 90), lines[-20:]
+        rec_back_s = time.monotonic() - t_kill_rec
+        os.killpg(p.pid, signal.SIGINT)
+        p.wait(120)
+        reader.join(10)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    out = "".join(lines)
+    assert p.returncode == 1, out[-3000:] + p.stderr.read()[-2000:]  # a run with a restart says so
+    res = json.loads(out[out.index("{"):])
+    assert res["restarts"] == {"monitor": [-9], "recorder": [-9]}, res["restarts"]
+    assert res["recordings"] == [str(first), str(second)] and res["recording"] == str(second)
+    assert all(v == 0 for v in res["exit_codes"].values()), res["exit_codes"]
+    # the killed recorder's bag: interrupted, and its repaired copy holds what reached the disk
+    chk = check_bag(first)
+    assert chk.needs_repair or chk.complete == "false", chk
+    rp = subprocess.run([str(ROOT / "vtwin"), "bag", "repair", str(first)], env=env, capture_output=True, text=True,
+                        timeout=300)
+    assert rp.returncode == 0, rp.stdout + rp.stderr
+    kept = read_recording(first.with_name("live.repaired"))
+    t1 = kept.pose[0]
+    assert t1.size >= 100 and np.all(np.diff(t1) > 0)
+    # the second bag was closed by the launcher; it goes on in sim time from about where the first stopped
+    r2 = read_recording(second)
+    t2 = r2.pose[0]
+    assert t2[0] > t1[-1] and np.all(np.diff(t2) > 0)
+    lost_s = float(t2[0] - t1[-1])
+    assert lost_s < 60.0, lost_s  # the recorder's restart: seconds of wall time at 5x
+    # never a stale OK: every OK status of the recording has a fresh newest sample
+    from rosbags.rosbag2 import Reader
+
+    ts = typestore()
+    n_ok = 0
+    for bag in (first.with_name("live.repaired"), second):
+        with Reader(bag) as r:
+            for c, _t, data in r.messages(connections=[c for c in r.connections if c.topic == "/diagnostics"]):
+                m = ts.deserialize_cdr(data, "diagnostic_msgs/msg/DiagnosticArray")
+                for st in m.status:
+                    if int(st.level) == 0 and st.name != "motion_monitor/input":
+                        age = float(_values(st)["age_s"])
+                        assert age <= 2.0, (bag.name, st.name, age)
+                        n_ok += 1
+    assert n_ok > 100
+    figures.update(probe="kill -9 of the monitor, then of the recorder, under a live vtwin up (5x real time)",
+                   monitor_statuses_back_after_s=round(mon_back_s, 1), recorder_back_after_s=round(rec_back_s, 1),
+                   first_bag_kept_samples=int(t1.size), sim_time_between_bags_s=round(lost_s, 2),
+                   ok_statuses_checked_fresh=n_ok, exit_code=p.returncode)
+
+
+def test_vtwin_up_ends_in_order_when_the_simulator_is_killed(env, tmp_path, figures):
+    """kill -9 of the simulator (the data source) under `vtwin up`: the run ends with one line and exit 1, the
+    monitor and recorder stop in order, and the recording is closed complete with the data up to the kill."""
+    import os
+
+    from vtwin_recording.bag import check_bag
+    from vtwin_recording.recording import read_recording
+
+    bag = tmp_path / "simkill"
+    p = subprocess.Popen([str(ROOT / "vtwin"), "up", "--real-time-factor", "5", "--window-s", "30", "--record",
+                          "simkill", "--bags-dir", str(tmp_path), "--no-rrd", "--json"], env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        assert _wait(lambda: _count_on_disk(bag, "/vessel/pose") >= 300, 150)
+        os.kill(_node_pid("vessel_sim.sim_node", env), signal.SIGKILL)
+        out, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 1, out[-2000:] + err[-2000:]
+    assert "error: sim exited with code -9 (killed): the run ends" in err, err[-2000:]
+    res = json.loads(out[out.index("{"):])
+    assert res["exit_codes"]["sim"] == -9 and res["exit_codes"]["monitor"] == 0 and res["exit_codes"]["recorder"] == 0
+    chk = check_bag(bag)
+    assert not chk.needs_repair and chk.complete == "true", chk
+    r = read_recording(bag)
+    t = r.pose[0]
+    assert t.size >= 300 and np.allclose(np.diff(t), 1 / RATE_HZ, atol=1e-6)  # gap-free up to the kill
+    assert res["summary"]["message_counts"]["/diagnostics"] >= 10
+    figures.update(probe="kill -9 of the simulator under vtwin up", exit_code=1, recording_complete=True,
+                   kept_samples=int(t.size), kept_sim_s=round(float(t[-1] - t[0]), 2))
 
 
 def test_vtwin_up_stops_cleanly_on_ctrl_c(env, tmp_path):

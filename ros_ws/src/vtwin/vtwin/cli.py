@@ -594,6 +594,7 @@ NUMBER_BOUNDS = {
     "--min-score": (0.0, 1.0, "held-out score", False),
     "--tail-fraction": (0.0, 1.0, "fraction of the largest amplitudes", True),
     "--domain-id": (0, 232, "ROS_DOMAIN_ID", False),
+    "--max-restarts": (0, 1000, "restarts of a node that dies", False),
 }
 
 

@@ -7,6 +7,14 @@ Shutdown (end of ``--duration-s`` or Ctrl-C/SIGTERM): simulator, a short linger 
 last evaluation, then monitor and viewer, the recorder last (it closes the bag). Each child gets
 SIGINT, then SIGTERM after a grace period, then SIGKILL.
 
+A child that dies during the run (issue 16, item 3: ``kill -9``) is started again, at most
+``--max-restarts`` times each, as ``ros2 launch``'s ``respawn`` would: a monitor or viewer resumes from the
+live topics (the description and the trial are latched; the window fills again, its statuses say
+"warming up"); a recorder goes on in a new directory ``NAME.2``, ``NAME.3``, ... (the killed one keeps
+what reached its disk; ``vtwin bag repair NAME`` writes a checked copy). The simulator is the source of
+the data: when it dies the run ends (the others stop in order, the recording is closed). A run with a
+restart exits 1 and lists them (``restarts`` in ``--json``).
+
 Middleware traffic stays on this host (``scripts/env.sh``: loopback-only Fast DDS profile,
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` so that the profile alone decides) unless ``--network subnet`` is given for a ship's
 network. Every UDP socket of the children is checked to be bound to 127.0.0.1 while they run.
@@ -131,8 +139,9 @@ class Launcher:
         if self.verbose or any(w in line for w in ("WARN", "ERROR", "error:", "Traceback", READY, "complete")):
             print(f"[{name}] {line}", flush=True)
 
-    def start(self, child: Child, *, wait_ready_s: float | None = 60.0):
-        child.log = self.log_dir / f"{child.name}.log"
+    def start(self, child: Child, *, wait_ready_s: float | None = 60.0, log_name: str | None = None):
+        child.log = self.log_dir / (log_name or f"{child.name}.log")
+        child.ready.clear()
         child.proc = subprocess.Popen(child.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                       env=self.env, start_new_session=True, bufsize=1)
         threading.Thread(target=_reader, args=(child, self._echo), daemon=True).start()
@@ -210,6 +219,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: the environment's)")
     p.add_argument("--network", choices=("loopback", "subnet"), default="loopback",
                    help="loopback (default): nothing leaves this host; subnet: discover on the ship's network")
+    p.add_argument("--max-restarts", type=int, default=5,
+                   help="times a monitor, viewer or recorder that dies is started again (default 5)")
     p.add_argument("--verbose", action="store_true", help="echo every node's log lines")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     from vtwin.cli import guard_numbers
@@ -323,6 +334,8 @@ def main(argv=None) -> int:
     old_int = signal.signal(signal.SIGINT, on_signal)
     old_term = signal.signal(signal.SIGTERM, on_signal)
     codes = {}
+    restarts: dict = {}  # child name -> exit codes of the processes that died
+    bags = [bag] if bag is not None else []
     t_wall = time.monotonic()
     try:
         for c in children:
@@ -337,8 +350,25 @@ def main(argv=None) -> int:
                 if bad and args.network == "loopback":
                     print(f"[up] warning: sockets not on loopback: {bad}", flush=True)
             for c in children:
-                if c.proc.poll() is not None:
-                    raise RuntimeError(f"{c.name} exited with code {c.proc.returncode}; log: {c.log}")
+                if c.proc.poll() is None or interrupted["flag"]:
+                    continue
+                died = restarts.setdefault(c.name, [])
+                died.append(c.proc.returncode)
+                if len(died) > args.max_restarts:
+                    raise RuntimeError(f"{c.name} exited with code {c.proc.returncode} "
+                                       f"{len(died)} times; log: {c.log}")
+                if c.name == "recorder":  # a new directory: the killed recorder's stays as it left it
+                    bags.append(bag.with_name(f"{bag.name}.{len(died) + 1}"))
+                    c.cmd = [a if not a.startswith("output:=") else f"output:={bags[-1]}" for a in c.cmd]
+                print(f"[up] {c.name} exited with code {c.proc.returncode}"
+                      f"{' (killed)' if c.proc.returncode == -signal.SIGKILL else ''}; started again "
+                      f"({len(died)} of {args.max_restarts})" + (f", recording to {bags[-1]}" if c.name == "recorder"
+                                                                  else ""), flush=True)
+                launcher.start(c, log_name=f"{c.name}.{len(died) + 1}.log")  # the dead one's log stays
+        if sim.proc.poll() not in (None, 0) and not interrupted["flag"]:
+            print(f"error: sim exited with code {sim.proc.returncode}"
+                  f"{' (killed)' if sim.proc.returncode == -signal.SIGKILL else ''}: the run ends (the others "
+                  f"stop in order, the recording is closed); log: {sim.log}", file=sys.stderr)
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         codes["launcher"] = 1
@@ -351,10 +381,12 @@ def main(argv=None) -> int:
         signal.signal(signal.SIGTERM, old_term)
     wall = time.monotonic() - t_wall
     out = {"vessel": args.vessel, "duration_s": args.duration_s, "real_time_factor": rtf, "wall_s": wall,
-           "log_dir": str(log_dir), "exit_codes": codes, "recording": str(bag) if bag else None,
+           "log_dir": str(log_dir), "exit_codes": codes, "recording": str(bags[-1]) if bags else None,
+           "recordings": [str(b) for b in bags], "restarts": restarts,
            "sockets": [a for _, a in launcher.socket_report],
            "non_loopback_sockets": [a for _, a in non_loopback(launcher.socket_report)]}
-    failed = [k for k, v in codes.items() if v not in (0, None)]
+    failed = [k for k, v in codes.items() if v not in (0, None)] + list(restarts)
+    bag = bags[-1] if bags else None  # the summary and the .rrd: the recording that was closed
     if bag is not None and bag.exists():
         try:
             summary = summary_from_bag(bag)
@@ -374,6 +406,11 @@ def main(argv=None) -> int:
             print(format_summary(out["summary"]))
         if out.get("summary_error"):
             print(f"summary: {out['summary_error']}")
+        for name, died in restarts.items():
+            print(f"{name} died {len(died)} time(s) (exit codes {died}) and was started again")
+        for b in bags[:-1]:
+            print(f"recording {b} was interrupted when its recorder died: `vtwin bag repair {b}` writes a "
+                  "checked copy")
         print(f"run: {wall:.1f} s wall, logs in {log_dir}")
         if bag is not None:
             print(f"recording: {bag}" + (f"\nRerun file: {out['rrd']} (open with: rerun {out['rrd']})"
