@@ -6,9 +6,12 @@
    publication time of the newest sample it includes (= status stamp - its smallest ``age_s``).
    Baseline in the same run: a relay process that republishes each pose at once (the transport
    round trip through one other process).
-2. Highest sustained input rate: the same topics at increasing rates for 10 s each; a rate is
-   sustained when the monitor accepted >= 99 % of the samples by 2 s after the burst and its
-   newest-sample age stayed under 1 s. Baseline: the relay at the same rates.
+2. Highest sustained input rate: the same topics at increasing rates, each on a fresh monitor process
+   (1 s at the rate, then 10 s measured); a rate is sustained when the monitor accepted >= 99 % of the
+   samples by 2 s after the burst and its newest-sample age stayed under 1 s. Baseline: the relay at
+   the same rates. A fresh monitor per rate: a stream changes rate rarely, and after a change the
+   W_f-weighted rms of a window holding both rates is computed from the window's transform until the
+   window has passed (vtwin.ops.running), which a sweep on one monitor would charge to the next rates.
 
 The harness publishes serialized messages (a template per topic, stamp and values written into its
 bytes) so that the publisher is not what limits the rates, and takes /diagnostics raw, timing each
@@ -191,8 +194,12 @@ def main(argv=None):
     tmp.mkdir(parents=True, exist_ok=True)
     env = ros_env(tmp, domain_id=random.randint(120, 220))
     apply_env(env)
-    mon = NodeProcess("motion_monitor.monitor_node", {"window_s": 60.0, "publish_period_s": 0.1, "operability": False,
-                                                     "stale_wall_s": 30.0}, env, tmp / "monitor.log")
+    def monitor(k=0):
+        return NodeProcess("motion_monitor.monitor_node", {"window_s": 60.0, "publish_period_s": 0.1,
+                                                          "operability": False, "stale_wall_s": 30.0}, env,
+                           tmp / f"monitor{k}.log")
+
+    mon = monitor()
     relay = subprocess.Popen([sys.executable, "-c", RELAY], env=env, stdout=subprocess.PIPE, text=True)
     res = {"machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M"), "points": len(POINTS)}
     try:
@@ -216,12 +223,14 @@ def main(argv=None):
         res["latency"]["ratio_p99"] = res["latency"]["monitor_status_p99_ms"] / res["latency"]["relay_baseline_p99_ms"]
         rates = [50, 200, 1000] if args.quick else [50, 100, 200, 400, 800, 1000, 1200]
         sweep = []
-        h.spin(2.0)
-        h.decode(latency=False)
-        offset = h.samples_pose  # accepted so far (latency phase and warm-up)
-        total = 0
-        for r in rates:
-            total += h.run(float(r), 1.0)  # 1 s at the new rate before measuring (the ages of the pause wash out)
+        for k, r in enumerate(rates):
+            mon.stop()
+            mon = monitor(k + 1)
+            assert mon.wait_for("ready:", 60), mon.text()
+            h.spin(1.0)
+            h.raw_diag.clear()
+            h.samples_pose = 0
+            total = h.run(float(r), 1.0)  # 1 s at the rate before measuring
             h.decode(latency=False, age=False)
             h.max_age = 0.0
             h.relay_lat.clear()
@@ -233,7 +242,7 @@ def main(argv=None):
             max_age = h.max_age  # during the burst only (ages grow while nothing is published)
             h.spin(2.0)
             h.decode(latency=False, age=False)
-            got = h.samples_pose - offset
+            got = h.samples_pose
             sweep.append({"rate_hz": r, "published": n, "achieved_publish_rate_hz": achieved,
                           "monitor_accepted_of_all_published": [got, total],
                           "monitor_max_age_s": max_age, "relay_received": len(h.relay_lat),
@@ -262,7 +271,7 @@ def main(argv=None):
     for s in res["rate_sweep"]:
         lines.append(f"  {s['rate_hz']:5d} Hz: published {s['published']} (at {s['achieved_publish_rate_hz']:.0f} Hz), "
                      f"monitor accepted {s['monitor_accepted_of_all_published'][0]} of "
-                     f"{s['monitor_accepted_of_all_published'][1]} so far, max age {s['monitor_max_age_s']:.2f} s, relay "
+                     f"{s['monitor_accepted_of_all_published'][1]}, max age {s['monitor_max_age_s']:.2f} s, relay "
                      f"{s['relay_received']}")
     (out / "ros_pipeline.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

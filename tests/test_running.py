@@ -172,3 +172,26 @@ def test_weighted_rms_is_left_to_the_window_where_the_filter_cannot_give_it():
     rc = RunningChannel(lambda b, i, j: b.v[i:j, 0], weighted=True)
     rc.sync(_Buf(t, np.sin(t)))
     assert rc.weighted_rms(t, 2500, 4000) is None and rc.weighted_rms(t, 1000, 2500) is not None
+
+
+def test_a_change_of_rate_restarts_the_filter():
+    """50 Hz, then 1 kHz (the benchmark's sweep): the filter restarts at the new rate, and a window of the new
+    rate only is weighted by it (within 0.5 % of the closed form, the filter settled 100 s) whatever the
+    chunks the rows came in."""
+    t = np.concatenate([np.arange(3000) / 50.0, 60.0 + np.arange(1, 160001) / 1000.0])
+    x = 0.3 * np.sin(2 * np.pi * t / 7.0)
+    truth = 0.3 / math.sqrt(2) * abs(iso2631_wf(1.0 / 7.0))
+    got = []
+    for chunks in ([t.shape[0]], [3000, 5, 17, 1000, 64, 10**6]):  # the last chunk: to the end
+        rc = RunningChannel(lambda b, i, j: b.v[i:j, 0], weighted=True)
+        buf = _Buf(t, x)
+        end = 0
+        for c in chunks:
+            end = min(end + c, t.shape[0])
+            buf.end = end
+            rc.sync(buf)
+        assert rc.step == pytest.approx(1e-3, rel=1e-6) and 3000 < rc.y_from < 3100
+        i0 = t.shape[0] - 60000
+        got.append(rc.weighted_rms(t, i0, t.shape[0]))
+        assert rc.weighted_rms(t, 2000, 10000) is None  # rows of both rates: the window's own transform
+    assert got[0] == pytest.approx(truth, rel=5e-3) and got[1] == pytest.approx(got[0], rel=1e-12)  # sums: rounding

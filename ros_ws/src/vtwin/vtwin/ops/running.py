@@ -18,9 +18,13 @@ The statistics of the window rows ``[i0, i1)`` are then differences of two prefi
 :func:`vtwin.ops.monitor.window_statistics` of the same samples to rounding (``tests/test_monitor.py``),
 except ``weighted_rms``, which is the rms of the filtered stream over the window (the standard's
 time-domain definition, ISO 2631-1 Annex A) where ``window_statistics`` weights the window's own Fourier
-transform: the two agree to 1 % on a sine after the filter's settling time (the test). Whatever the
-prefix sums cannot give exactly, the caller computes from the window as before: a window holding a
-non-finite value, or (weighted) one whose mean step differs by more than 1 % from the filter's.
+transform: the filtered one is within 0.1 % of the closed form on a sine once the filter has settled,
+where the transform of a window holding no whole number of periods is up to 4 % low (the tests). The
+filter's step is the median of the stream's first :data:`FILTER_START` steps; a lasting change of rate
+(the median of the last :data:`RATE_ROWS` steps more than :data:`RATE_TOL` off) restarts it after that row.
+Whatever the prefix sums cannot give exactly, the caller computes from the window as before: a window
+holding a non-finite value, or (weighted) one that begins before the filter's (re)start or whose mean
+step differs by more than 1 % from the filter's (a gap).
 
 Buffers slide their rows to the front or grow (``_Buffer._room``); ``shifted`` counts the rows slid
 off, and the running arrays slide with them (the prefix sums are then summed anew from the rows kept:
@@ -45,6 +49,7 @@ __all__ = ["BLOCK", "FILTER_START", "RunningChannel"]
 BLOCK = 256  # rows per max/min block: a query reads at most 2 * BLOCK rows and n / BLOCK block values
 FILTER_START = 9  # samples whose median step fixes the W_f filter's sampling interval
 MIN_FILTER_RATE_HZ = 2.0  # iso2631_wf_sos's bound (the W_f band reaches 0.63 Hz)
+RATE_ROWS, RATE_TOL = 64, 0.05  # a rate change: the mean of 64 steps 5 % off (a 10 % jitter averages to ~1 %)
 _STEP_TOL = 0.01  # a window whose mean step is further than this from the filter's: computed from the window
 _TWO_PI = 2.0 * math.pi
 
@@ -165,15 +170,45 @@ class RunningChannel:
             self.last_in = float(x0) if math.isfinite(x0) else 0.0
             # steady state for the first value: a constant offset (an IMU's bias) gives no transient
             self.zi = sp_signal.sosfilt_zi(self.sos) * self.last_in
+        while i0 < i1:
+            # a lasting change of the sampling rate (the median of the RATE_ROWS steps ending at a row more
+            # than RATE_TOL off the filter's; a gap or jitter moves the median little) restarts the filter
+            # after that row: decided row by row from the stamps, so the same whatever the chunks; windows
+            # holding rows before the restart are weighted from their own transform until they have passed
+            e0 = max(i0, self.y_from + RATE_ROWS)
+            cut, step = i1, None
+            if e0 < i1:
+                m = (t[e0:i1] - t[e0 - RATE_ROWS:i1 - RATE_ROWS]) / RATE_ROWS  # the mean first: cheap
+                cand = np.flatnonzero(np.abs(m - self.step) > RATE_TOL * self.step)
+                if cand.shape[0]:
+                    steps = np.diff(t[e0 - RATE_ROWS:i1])  # steps ending at rows e0 - RATE_ROWS + 1 .. i1 - 1
+                    med = np.median(np.lib.stride_tricks.sliding_window_view(steps, RATE_ROWS)[cand], axis=1)
+                    hit = np.flatnonzero(np.abs(med - self.step) > RATE_TOL * self.step)
+                    if hit.shape[0]:
+                        cut, step = e0 + int(cand[hit[0]]) + 1, float(med[hit[0]])
+            self._run(i0, cut)
+            if step is not None:
+                if not (step > 0 and 1.0 / step > MIN_FILTER_RATE_HZ):
+                    self.y_from, self.unfilterable = None, True  # too slow now: weighted by the window
+                    return started
+                self.y_from, self.step = cut, step
+                self.sos = iso2631_wf_sos(1.0 / step)
+                self.zi = sp_signal.sosfilt_zi(self.sos) * self.last_in
+            i0 = cut
+        return started
+
+    def _run(self, i0: int, i1: int) -> None:
+        """The filter over rows [i0, i1), holding the last finite input over a non-finite one."""
+        if i1 <= i0:
+            return
         u = self.x[i0:i1].copy()
         fin = np.isfinite(u)
-        if not fin.all():  # hold the last finite input over a non-finite one
+        if not fin.all():
             idx = np.where(fin, np.arange(u.shape[0]), -1)
             np.maximum.accumulate(idx, out=idx)
             u = np.where(idx >= 0, u[np.maximum(idx, 0)], self.last_in)
         self.y[i0:i1], self.zi = sp_signal.sosfilt(self.sos, u, zi=self.zi)
         self.last_in = float(u[-1])
-        return started
 
     def _prefix(self, t, i0: int, i1: int) -> None:
         """Prefix sums and block extrema of rows [i0, i1); from row i0 anew when ``fresh``."""
