@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Write docs/reliability.md from the figures the reliability tests measure (issue 16, item 5).
 
-    python scripts/reliability_page.py            # runs the tests below (about 4 min), writes the page
+    python scripts/reliability_page.py            # runs the tests below (about 8 min), writes the page
     python scripts/reliability_page.py --no-ros   # without the tests that start ROS nodes
 
 The tests record what they tried and what happened through the ``figures`` fixture (tests/conftest.py);
@@ -31,7 +31,10 @@ TESTS = {  # section -> test selections (pytest node ids or -k expressions per f
         "tests/test_ros_integration.py::test_recorder_survives_sigkill",
         "tests/test_ros_integration.py::test_one_future_stamped_sample_does_not_blind_the_monitor",
         "tests/test_ros_integration.py::test_a_replay_started_again_is_followed",
-        "tests/test_ros_integration.py::test_monitor_goes_stale_when_input_stops"],
+        "tests/test_ros_integration.py::test_monitor_goes_stale_when_input_stops",
+        "tests/test_ros_integration.py::test_a_burst_of_ten_times_the_rate_is_taken_whole",
+        "tests/test_ros_integration.py::test_vtwin_up_starts_a_killed_monitor_and_recorder_again",
+        "tests/test_ros_integration.py::test_vtwin_up_ends_in_order_when_the_simulator_is_killed"],
 }
 
 

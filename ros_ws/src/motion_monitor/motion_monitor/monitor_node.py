@@ -115,7 +115,7 @@ class MotionMonitorNode(Node):
         self.last_rx = None  # steady time of the last data message
         self.last_eval_t = -math.inf
         self.last_eval_wall = time.monotonic()
-        # per stream: (k, stamp s) of its first accepted sample at or after each boundary k * period it
+        # per stream: (k, stamp ns) of its first accepted sample at or after each boundary k * period it
         # passed (the evaluation instants, module docstring); the next boundary to evaluate, in ns
         self.crossings: dict = {}
         self.next_k = None

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from vtwin.cli import guard_numbers
 
@@ -143,7 +144,9 @@ def _monitor_offline(argv) -> int:
     trend_s = 1800.0  # the node's trend_window_s: evaluations before it cannot change the last document
     t_end = max(float(s[0][-1]) for s in _streams(rec))
     t0 = min(float(s[0][0]) for s in _streams(rec))
-    reps = monitor_recording(rec, crit, cfg, every_s=a.every_s, t_start_s=max(t0 + a.every_s, t_end - trend_s))
+    # the node's instants: boundaries on multiples of the period, each at the first sample after it (at_samples)
+    start = math.ceil(max(t0 + a.every_s, t_end - trend_s) / a.every_s) * a.every_s
+    reps = monitor_recording(rec, crit, cfg, every_s=a.every_s, t_start_s=min(start, t_end), at_samples=True)
     rep = reps[-1]
     vessel = vessel_from_text(rec.vessel_yaml) if rec.vessel_yaml else None
     predictor = None if a.no_prediction or vessel is None else _predictor(vessel, crit, cfg.window_s)
