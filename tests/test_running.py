@@ -195,3 +195,35 @@ def test_a_change_of_rate_restarts_the_filter():
         got.append(rc.weighted_rms(t, i0, t.shape[0]))
         assert rc.weighted_rms(t, 2000, 10000) is None  # rows of both rates: the window's own transform
     assert got[0] == pytest.approx(truth, rel=5e-3) and got[1] == pytest.approx(got[0], rel=1e-12)  # sums: rounding
+
+
+def test_a_spike_affects_only_the_windows_that_hold_it(monkeypatch):
+    """One acc_z sample of 1e12 m/s^2 and one pose sample 1e9 m off (issue 16: one bad sample affects at most
+    its stream's window): the windows holding them are computed from the window, as before; the later ones
+    come from the prefix sums again and equal the window path (the spike left no overflow and no lost
+    precision behind it)."""
+    served = _count_served(monkeypatch)
+    rng = np.random.default_rng(3)
+    rate_hz, window_s = 10.0, 30.0
+    n = int(200 * rate_hz)
+    t = np.arange(n) / rate_hz
+    P, F = _signals(t, rng)
+    P[300, 2] = 1e9
+    for p in F:
+        F[p][300, 2] = 1e12
+    fast, slow = _pair(window_s)
+    reps, counts = ([], []), []
+    for i in range(0, n, 50):
+        for k, m in enumerate((fast, slow)):
+            m.add_pose_batch(t[i:i + 50], P[i:i + 50])
+            for p in VESSEL.points:
+                m.add_imu_batch(p, t[i:i + 50], F[p][i:i + 50], np.zeros((50, 3)))
+            reps[k].append(m.evaluate(t[i + 49]))
+        counts.append(served[0])
+    # 150 s after the spike (it left the window long ago): the statistics come from the prefix sums again,
+    # as many as before the spike, and equal the window path's
+    assert counts[-1] - counts[-2] == counts[4] - counts[3] > 20
+    worst, compared = _compare(reps[0][-5:], reps[1][-5:])
+    assert max(worst.values()) < 1e-9, worst
+    worst, compared = _compare(*reps)
+    assert max(worst.values()) < 1e-9, worst

@@ -80,6 +80,9 @@ class MotionMonitorNode(Node):
         p("stale_after_s", 2.0, float_param("a channel older than this (data clock) is STALE, s", 0.05, 3600.0,
                                             read_only=True))
         p("stale_wall_s", 5.0, float_param("no message for this many wall-clock s: everything STALE", 0.5, 3600.0))
+        p("max_gap_s", 1.0, float_param("a step larger than this between two samples of a stream is a gap (the sample "
+                                        "after it is held until the next confirms it); above the slowest stream's "
+                                        "step, s", 0.01, 3600.0, read_only=True))
         p("max_lag_s", 30.0, float_param("a stream this far (data time) behind the median stream no longer holds the "
                                          "evaluations back (it turns STALE), s", 0.1, 3600.0))
         p("late_after_s", 10.0, float_param("evaluations this far behind the node clock (/clock or wall time) are "
@@ -100,7 +103,7 @@ class MotionMonitorNode(Node):
         path = gp("criteria_file").value or None
         self.criteria_all = load_criteria(path)
         self.config = MonitorConfig(window_s=float(gp("window_s").value), stale_after_s=float(gp("stale_after_s").value),
-                                    min_fill=float(gp("min_fill").value))
+                                    min_fill=float(gp("min_fill").value), max_gap_s=float(gp("max_gap_s").value))
         self.monitor = None
         self.vessel = None
         self.vessel_text = None

@@ -23,8 +23,10 @@ where the transform of a window holding no whole number of periods is up to 4 % 
 filter's step is the median of the stream's first :data:`FILTER_START` steps; a lasting change of rate
 (the median of the last :data:`RATE_ROWS` steps more than :data:`RATE_TOL` off) restarts it after that row.
 Whatever the prefix sums cannot give exactly, the caller computes from the window as before: a window
-holding a non-finite value, or (weighted) one that begins before the filter's (re)start or whose mean
-step differs by more than 1 % from the filter's (a gap).
+holding a non-finite value or one more than :data:`LIMIT` from the reference (or a difference quotient
+beyond LIMIT per second: a sum of 10^5 squares of 10^6 still leaves the variance of a later window good
+to ~1e-7 relative, and nothing overflows), or (weighted) one that begins before the filter's (re)start or
+whose mean step differs by more than 1 % from the filter's (a gap).
 
 Buffers slide their rows to the front or grow (``_Buffer._room``); ``shifted`` counts the rows slid
 off, and the running arrays slide with them (the prefix sums are then summed anew from the rows kept:
@@ -49,6 +51,7 @@ __all__ = ["BLOCK", "FILTER_START", "RunningChannel"]
 BLOCK = 256  # rows per max/min block: a query reads at most 2 * BLOCK rows and n / BLOCK block values
 FILTER_START = 9  # samples whose median step fixes the W_f filter's sampling interval
 MIN_FILTER_RATE_HZ = 2.0  # iso2631_wf_sos's bound (the W_f band reaches 0.63 Hz)
+LIMIT = 1e6  # largest |x - ref| (SI) and |dx/dt| a row may have to enter the sums (module docstring)
 RATE_ROWS, RATE_TOL = 64, 0.05  # a rate change: the mean of 64 steps 5 % off (a 10 % jitter averages to ~1 %)
 _STEP_TOL = 0.01  # a window whose mean step is further than this from the filter's: computed from the window
 _TWO_PI = 2.0 * math.pi
@@ -90,7 +93,8 @@ class RunningChannel:
         self.step = None
         self.y_from = None  # first row the filter has run on (None: not started)
         self.unfilterable = False  # the stream's rate is too low for the digital filter
-        self.last_in = 0.0  # last finite filter input (held over a non-finite value)
+        self.last_in = 0.0  # last usable filter input (held over one that is not)
+        self.fref = 0.0  # the filter's first input
         self.bmax = np.empty(cap // BLOCK + 1)
         self.bmin = np.empty(cap // BLOCK + 1)
 
@@ -135,12 +139,12 @@ class RunningChannel:
         if self.weighted and self.y_from is not None:
             y = np.empty(cap)
             y[:keep] = self.y[d:self.end]
-            filt = (y, self.zi, self.sos, self.step, self.last_in, max(self.y_from - d, 0))
+            filt = (y, self.zi, self.sos, self.step, self.last_in, max(self.y_from - d, 0), self.fref)
         unfilterable = self.unfilterable
         self._clear(cap)
         self.x, self.end, self.base, self.unfilterable = x, keep, lo, unfilterable
         if filt is not None:
-            self.y, self.zi, self.sos, self.step, self.last_in, self.y_from = filt
+            self.y, self.zi, self.sos, self.step, self.last_in, self.y_from, self.fref = filt
         self._prefix(t, lo, keep)
 
     def _extend(self, buf, i0: int, i1: int) -> None:
@@ -167,7 +171,7 @@ class RunningChannel:
             i0 = self.base
             self.sos = iso2631_wf_sos(1.0 / step)
             x0 = self.x[i0]
-            self.last_in = float(x0) if math.isfinite(x0) else 0.0
+            self.last_in = self.fref = float(x0) if math.isfinite(x0) else 0.0
             # steady state for the first value: a constant offset (an IMU's bias) gives no transient
             self.zi = sp_signal.sosfilt_zi(self.sos) * self.last_in
         while i0 < i1:
@@ -198,11 +202,13 @@ class RunningChannel:
         return started
 
     def _run(self, i0: int, i1: int) -> None:
-        """The filter over rows [i0, i1), holding the last finite input over a non-finite one."""
+        """The filter over rows [i0, i1), holding the last usable input over one that is not (non-finite, or
+        more than LIMIT from the filter's first input: a spike must not ring through its memory)."""
         if i1 <= i0:
             return
         u = self.x[i0:i1].copy()
-        fin = np.isfinite(u)
+        with np.errstate(invalid="ignore"):
+            fin = np.isfinite(u) & (np.abs(u - self.fref) <= LIMIT)
         if not fin.all():
             idx = np.where(fin, np.arange(u.shape[0]), -1)
             np.maximum.accumulate(idx, out=idx)
@@ -213,32 +219,40 @@ class RunningChannel:
     def _prefix(self, t, i0: int, i1: int) -> None:
         """Prefix sums and block extrema of rows [i0, i1); from row i0 anew when ``fresh``."""
         x = self.x[i0:i1]
-        fin = np.isfinite(x)
-        xf = np.where(fin, x, 0.0)
         restart = self.fresh
         self.fresh = False
         if restart:
-            self.ref = float(xf[fin][0]) if fin.any() else 0.0
+            f = np.isfinite(x)
+            self.ref = float(x[f][0]) if f.any() else 0.0
+        # usable rows: finite and within LIMIT of the reference (so that no square overflows and no outlier
+        # spoils the precision of the sums of the windows after it); a window holding another row, or a
+        # difference quotient beyond LIMIT / s, is computed from the window instead
+        with np.errstate(invalid="ignore"):
+            fin = np.isfinite(x) & (np.abs(x - self.ref) <= LIMIT)
+        xf = np.where(fin, x, self.ref)
+        if restart:
             b0 = c1 = c2 = d1 = d2 = cy = 0.0
         else:
             b0, c1, c2 = self.bad[i0 - 1], self.c1[i0 - 1], self.c2[i0 - 1]
             d1, d2 = self.d1[i0 - 1], self.d2[i0 - 1]
             cy = self.cy[i0 - 1] if self.weighted else 0.0
-        self.bad[i0:i1] = b0 + np.cumsum(~fin)
         r = xf - self.ref
         self.c1[i0:i1] = c1 + np.cumsum(r)
         self.c2[i0:i1] = c2 + np.cumsum(r * r)
         lo = i0 + 1 if restart else i0  # the base row has no predecessor
         dd = np.zeros(i1 - i0)
         if i1 > lo:
-            with np.errstate(invalid="ignore", divide="ignore"):
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
                 q = (self.x[lo:i1] - self.x[lo - 1:i1 - 1]) / (t[lo:i1] - t[lo - 1:i1 - 1])
-            dd[lo - i0:] = np.where(np.isfinite(q), q, 0.0)
+                good = np.abs(q) <= LIMIT
+            fin[lo - i0:] &= good
+            dd[lo - i0:] = np.where(good, q, 0.0)
+        self.bad[i0:i1] = b0 + np.cumsum(~fin)
         self.d1[i0:i1] = d1 + np.cumsum(dd)
         self.d2[i0:i1] = d2 + np.cumsum(dd * dd)
         if self.weighted:
             if self.y_from is not None:  # the filter starts at the base row (_filter), so rows i0.. all have y
-                y = self.y[i0:i1]
+                y = np.clip(self.y[i0:i1], -LIMIT, LIMIT)  # bounded anyway: its input is (_run)
                 self.cy[i0:i1] = cy + np.cumsum(y * y)
             else:
                 self.cy[i0:i1] = 0.0
