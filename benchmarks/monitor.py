@@ -9,10 +9,13 @@ Reported:
   2. the baseline in the same run: plain ``numpy.std`` of every buffered column (pose 6 + twist 6 +
      IMU 6 x 3 = 30 columns of 24,000), i.e. the least any window-rms monitor must do;
   3. per-sample cost of ``add_imu`` and ``add_pose`` (pure Python, a few microseconds);
-  4. the highest rate R (Hz per sensor) one core sustains with 6 IMUs + pose + twist published at R
-     and a 1 Hz evaluate, taking the evaluate cost as proportional to the window's sample count:
-     R (8 c_add) + E(20 Hz) R / 20 <= 1 s per s;
-  5. evaluate with one wave probe (sea state by ``vtwin.ops.operability.estimate_sea_state``; cached
+  4. evaluate on the same 20 min window filled at 200 Hz (10x the samples): most window statistics are
+     prefix sums (``vtwin.ops.running``), which do not grow with the samples; ``vel_z``, the leg impact
+     channels (central differences) and each buffer's largest step still scan the window; and evaluate
+     after 20 new samples per stream (what a 1 Hz evaluate at 20 Hz has to take in first);
+  5. the highest rate R (Hz per sensor) one core sustains with 6 IMUs + pose + twist published at R
+     and a 1 Hz evaluate: R (8 c_add) + E(200 Hz) <= 1 s per s (E measured at 200 Hz, not scaled);
+  6. evaluate with one wave probe (sea state by ``vtwin.ops.operability.estimate_sea_state``; cached
      between evaluates while the probe has no new samples, so this is the cost with new data).
 
 Usage: python benchmarks/monitor.py [--repeat N] [--save]   (--save writes results/monitor.json/.txt)
@@ -103,7 +106,23 @@ def main(argv=None):
     c_pose = (time.perf_counter() - t0) / n
     c_add = (6 * c_imu + 2 * c_pose) / 8  # twist costs about what pose does
     e20 = float(np.median(ev))
-    rate_max = 1.0 / (8 * c_add + e20 / 20.0)
+    m200, t200 = _filled_monitor(vessel, criteria, rate_hz=200.0)
+    ev200 = _timeit(lambda: m200.evaluate(float(t200[-1])), args.repeat)
+    e200 = float(np.median(ev200))
+    rate_max = (1.0 - e200) / (8 * c_add)
+    state20 = {"k": 0}
+
+    def with_new_samples():  # 20 new samples of every stream, then evaluate
+        k0 = state20["k"]
+        state20["k"] += 20
+        tt = now + 0.05 * np.arange(k0 + 1, k0 + 21)
+        mon.add_pose_batch(tt, np.zeros((20, 6)))
+        mon.add_twist_batch(tt, np.zeros((20, 6)))
+        for pt in vessel.points:
+            mon.add_imu_batch(pt, tt, np.tile([0.0, 0.0, 9.81], (20, 1)), np.zeros((20, 3)))
+        mon.evaluate(float(tt[-1]))
+
+    evn = _timeit(with_new_samples, args.repeat)
 
     mp, tp = _filled_monitor(vessel, criteria, probe=True)
     nowp = float(tp[-1])
@@ -123,6 +142,9 @@ def main(argv=None):
         "evaluate_over_baseline": e20 / float(np.median(base)),
         "add_imu_us": 1e6 * c_imu, "add_pose_us": 1e6 * c_pose,
         "max_rate_hz_one_core": rate_max,
+        "evaluate_200hz_ms": {"median": 1e3 * e200, "p95": 1e3 * float(np.percentile(ev200, 95))},
+        "evaluate_200hz_over_20hz": e200 / e20,
+        "evaluate_with_20_new_samples_ms": {"median": 1e3 * float(np.median(evn))},
         "evaluate_with_probe_ms": {"median": 1e3 * float(np.median(evp)), "sea_state": sea is not None},
     })
     lines = [
@@ -132,6 +154,9 @@ def main(argv=None):
         f"baseline numpy std of {res['baseline_numpy_std_ms']['columns']} columns "
         f"{res['baseline_numpy_std_ms']['median']:.2f} ms (ratio {res['evaluate_over_baseline']:.1f})",
         f"add_imu {res['add_imu_us']:.2f} us, add_pose {res['add_pose_us']:.2f} us per sample",
+        f"evaluate on the window filled at 200 Hz (10x the samples): median {1e3 * e200:.1f} ms "
+        f"({e200 / e20:.2f}x the 20 Hz figure); after 20 new samples per stream: "
+        f"{res['evaluate_with_20_new_samples_ms']['median']:.1f} ms",
         f"highest rate on one core (6 IMUs + pose + twist at R, evaluate at 1 Hz): {rate_max:.0f} Hz",
         f"evaluate with a 20 min probe record (new sample each time, sea state estimated): "
         f"{res['evaluate_with_probe_ms']['median']:.1f} ms",
