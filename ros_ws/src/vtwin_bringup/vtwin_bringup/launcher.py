@@ -407,7 +407,7 @@ def main(argv=None) -> int:
         if out.get("summary_error"):
             print(f"summary: {out['summary_error']}")
         for name, died in restarts.items():
-            print(f"{name} died {len(died)} time(s) (exit codes {died}) and was started again")
+            print(f"{name} died {len(died)} time(s) (exit codes {died}); at most {args.max_restarts} restarts")
         for b in bags[:-1]:
             print(f"recording {b} was interrupted when its recorder died: `vtwin bag repair {b}` writes a "
                   "checked copy")
