@@ -33,12 +33,18 @@ warm-up); (3) it is one vectorised pass.  Its bias from the finite difference is
 period at 20 Hz (a sine's difference quotient has amplitude sinc(omega dt / 2) times the true one,
 so Tz comes out T (1 + (omega dt)^2 / 24)).  Broadband noise lowers it, as it lowers the counted Tz.
 
-``weighted_rms`` (``acc_z`` only): ISO 2631-1 W_f (:func:`vtwin.ops.criteria.iso2631_wf`) applied in the
-frequency domain: the window is resampled linearly onto a uniform grid (spacing = median stamp
+Most channels are served by prefix sums along their buffers (:mod:`vtwin.ops.running`, issue 16): the
+same statistics of the same samples to rounding, at a cost that does not grow with the window.
+
+``weighted_rms`` (``acc_z`` only): from the running sums, the rms over the window of the stream through the
+ISO 2631-1 W_f digital filter (:mod:`vtwin.ops.running`, the standard's own time-domain definition).  Where
+that cannot be had (a stream below 2 Hz, a gap or a change of rate in the window), and in
+:func:`weighted_rms`: W_f (:func:`vtwin.ops.criteria.iso2631_wf`) applied in the frequency domain: the window is resampled linearly onto a uniform grid (spacing = median stamp
 spacing, point count rounded up to an FFT-friendly size), the mean removed, and
 ``sqrt(sum_k |X_k|^2 |W_f(f_k)|^2)`` formed with Parseval's normalisation (one-sided, DC dropped).
-No taper: the window is many wave periods long and W_f varies slowly, so leakage moves little energy
-across the weighting; gaps are bridged by the linear interpolation (which slightly lowers the rms).
+No taper: leakage moves energy across the weighting where the window holds no whole number of periods
+(4 % low for 7.5 periods of 8 s in 60 s, ``tests/test_running.py``; negligible over 20 min); gaps are
+bridged by the linear interpolation (which slightly lowers the rms).
 
 Staleness, warm-up, bad input
 -----------------------------
