@@ -43,7 +43,7 @@ that cannot be had (a stream below 2 Hz, a gap or a change of rate in the window
 spacing, point count rounded up to an FFT-friendly size), the mean removed, and
 ``sqrt(sum_k |X_k|^2 |W_f(f_k)|^2)`` formed with Parseval's normalisation (one-sided, DC dropped).
 No taper: leakage moves energy across the weighting where the window holds no whole number of periods
-(4 % low for 7.5 periods of 8 s in 60 s, ``tests/test_running.py``; negligible over 20 min); gaps are
+(4 % low for 7.5 periods of 8 s in 60 s, 0.5 % for 47.6 periods of 6.3 s in 300 s); gaps are
 bridged by the linear interpolation (which slightly lowers the rms).
 
 Staleness, warm-up, bad input
