@@ -105,12 +105,14 @@ from vtwin.hydro.hydrodb import wavenumber
 from vtwin.hydro.hydrostatics import clip_wet
 
 try:
-    from numba import njit
+    from numba import njit, uint64
 except ImportError:  # pragma: no cover - numba is a hard dependency of the fast path
     def njit(*a, **k):
         if a and callable(a[0]):
             return a[0]
         return lambda f: f
+
+    uint64 = int
 
 _FM = {"nsz", "arcp", "contract", "reassoc"}  # no nnan/ninf: the kernel relies on comparisons with inf
 BASIS_TOL = 2e-3  # relative RMS error of the depth modes (see module docstring, step 3)
@@ -119,7 +121,7 @@ Z_TABLE_STEP_M = 0.05
 GRID_POINTS_PER_WAVELENGTH = 12
 KERNEL_ARG_NAMES = ("fp", "ip", "comp", "C", "S", "cm", "ztab", "VT", "VX", "VY", "VZ", "Wb", "Wa", "T", "NA",
                     "vt_start", "vt_adj", "DXYZ", "dvert", "deep_hs", "K", "fam", "Q", "Y", "a32", "b32", "Qt", "zp",
-                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ")
+                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS")
 """Names of :attr:`NonlinearHydro.kernel_args`, in order (see :func:`nl_force_kernel`)."""
 
 # int parameter slots of the kernel (ip array)
@@ -255,7 +257,7 @@ def _vertex_prepass(VX, VY, VZ, lo, hi, Gz, a0, a1, a2, b0, b1, b2, s0, inv_h, z
     Returns how many vertices lie below the depth table (their cell is clamped to its bottom).
     """
     n_below = 0
-    for v in range(lo, hi):
+    for v in range(uint64(lo), uint64(hi)):  # unsigned: no negative-index wrap-around test, so it vectorises
         x = VX[v]
         y = VY[v]
         zr = VZ[v]
@@ -275,9 +277,62 @@ def _vertex_prepass(VX, VY, VZ, lo, hi, Gz, a0, a1, a2, b0, b1, b2, s0, inv_h, z
 
 
 @njit(cache=True, fastmath=_FM)
+def _vertex_pressures(lo, hi, L, rho_g, ZZ, MI, FR, JI, FZ, Qt, ztab, vw, st, PW, CF, DXYZ, cx, cy, cz, margin):
+    """Inside the tables: elevation, pressure and state of vertices lo..hi-1 (from the prepass's cells).
+
+    Writes ``vw[0] = d = z - eta``, ``vw[1] = p``, ``st`` (0 wet, 3 dry), ``PW = p`` where wet (else 0)
+    and ``CF`` = 1 for a wet vertex that can have a dry neighbour (``d > -c . |r_u - r_v|``).  No
+    reduction and no data-dependent store, unsigned indices: the loop vectorises (gathers from the
+    small tables).  ``L = 3`` (the build pads fewer modes with zero modes to 3) is written out.
+    """
+    for v in range(uint64(lo), uint64(hi)):  # unsigned index (see _vertex_prepass)
+        zz = ZZ[v]
+        m = uint64(MI[v])
+        j = uint64(JI[v])
+        fr = FR[v]
+        fz = FZ[v]
+        eta = Qt[m, 0] + fr * Qt[m, 1]
+        if L == 3:
+            pd = (eta + (ztab[j, 0] + fz * ztab[j, 1]) * (Qt[m, 2] + fr * Qt[m, 3])
+                  + (ztab[j, 2] + fz * ztab[j, 3]) * (Qt[m, 4] + fr * Qt[m, 5])
+                  + (ztab[j, 4] + fz * ztab[j, 5]) * (Qt[m, 6] + fr * Qt[m, 7]))
+        else:
+            pd = eta
+            for l in range(L):
+                pd += (ztab[j, 2 * l] + fz * ztab[j, 2 * l + 1]) * (Qt[m, 2 * l + 2] + fr * Qt[m, 2 * l + 3])
+        p = rho_g * (pd - zz)
+        d = zz - eta
+        vw[0, v] = d
+        vw[1, v] = p
+        wet = d <= 0.0
+        st[v] = 0 if wet else 3
+        PW[v] = p if wet else 0.0
+        CF[v] = wet & (d > -(cx * DXYZ[0, v] + cy * DXYZ[1, v] + cz * DXYZ[2, v] + margin))
+
+
+@njit(cache=True, fastmath=_FM)
+def _weighted_sums(lo, hi, PW, W, F):
+    """F[k] += sum_v PW[v] W[k, v], k = 0..5 (contiguous rows: six vectorised dot products)."""
+    for k in range(6):
+        acc = 0.0
+        for v in range(uint64(lo), uint64(hi)):  # unsigned index (see _vertex_prepass)
+            acc += PW[v] * W[k, v]
+        F[k] += acc
+
+
+@njit(cache=True)
+def _compress(lo, hi, CF, cand, n):
+    """Append the vertices v in lo..hi-1 with CF[v] to cand[n:], return the new count."""
+    for v in range(uint64(lo), uint64(hi)):
+        cand[n] = v
+        n += CF[v]
+    return n
+
+
+@njit(cache=True, fastmath=_FM)
 def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, VY, VZ, Wb, Wa, T, NA, vt_start,
                     vt_adj, DXYZ, dvert, deep_hs, K, fam, Q, Y, a32, b32, Qt, zp, vw, st, cand, plist, o42, R,
-                    ZZ, MI, FR, JI, FZ):
+                    ZZ, MI, FR, JI, FZ, PW, CF, FS):
     """Pressure force and moment (6,) on the instantaneous wetted hull; see the module docstring.
 
     Arguments (numpy arrays; ``NonlinearHydro.kernel_args`` holds everything after ``counters`` in
@@ -299,16 +354,17 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
     ztab : (n_zt, 2 L) depth modes phi_l(z_j) and their forward differences
     VT : (3, n_v) rest vertex positions relative to G0, band vertices first (each part by rest z);
         VX, VY, VZ : the same as three 1-D arrays
-    Wb, Wa : (n_bv, 6), (n_v, 6) per-vertex weights, band set and whole hull: F_rest = sum_v p_v W_v
+    Wb, Wa : (6, n_bv), (6, n_v) per-vertex weights, band set and whole hull: F_rest = sum_v p_v W[:, v]
     T : int32 (n_t, 3) triangles (band first); NA : (n_t, 3) weighted area vectors (wells -1)
     vt_start : int64 (n_v + 1,), vt_adj : int32 (., 3) [triangle, next vertex, previous vertex] around
-        each vertex; DXYZ : float32 (n_v, 3) largest |dx|, |dy|, |dz| of its edges
+        each vertex; DXYZ : float32 (3, n_v) largest |dx|, |dy|, |dz| of its edges
     dvert : int32 (n_dv,) vertices of DEEP triangles; deep_hs : (6, 4) [S1 | S2] / [T1 | T2]
     K : (2 n_e, 42) DEEP Froude-Krylov rows for Re z / Im z: [Re Phi | Re sigma Psi | Im Psi];
     fam : (n_e, 4) [k, sigma, component, |Phi[:3]|] (n_e = n_c deep water, 2 n_c finite depth)
     Q, Y, a32, b32, Qt, zp, vw, st, cand, plist, o42, R : work arrays, float32 (L+1, n_s), float32 (4, n_s),
         float32 (n_c,) x 2, (n_s, 2 (L+1)), (2, n_c), (2, n_v) [d, p], int8 (n_v,), int32 (n_v,), int32 (n_t,),
-        (48,), (3, 3), and ZZ, MI, FR, JI, FZ : (n_v,) float, int64, float, int64, float
+        (48,), (3, 3), ZZ, MI, FR, JI, FZ : (n_v,) float, int64, float, int64, float, and PW (n_v,) float,
+        CF (n_v,) int64, FS (6,)
     """
     rho_g = fp[_FP_RHOG]
     cb = fp[_FP_CB]
@@ -441,37 +497,41 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
         if inside and a2 > 0.0 and hi > lo:
             z_cut = (eta_max - Gz + xy_reach) / a2
             v_cut = lo + np.searchsorted(VT[2, lo:hi], z_cut, side="right")
-        for v in range(v_cut, hi):
+        for v in range(uint64(v_cut), uint64(hi)):  # surely dry, far from the surface
             st[v] = 2
         if inside:
             n_below += _vertex_prepass(VX, VY, VZ, lo, v_cut, Gz, a0, a1, a2, b0, b1, b2, s0, inv_h, z_bot, inv_dz,
                                        n_zt, ZZ, MI, FR, JI, FZ)
-        for v in range(lo, v_cut):
-            # no data-dependent branches (a branch miss costs more than the work): wet and dry vertices alike
-            if inside:
-                zz = ZZ[v]
-                m = MI[v]
-                fr = FR[v]
-                j = JI[v]
-                fz = FZ[v]
-                eta = Qt[m, 0] + fr * Qt[m, 1]
+            _vertex_pressures(lo, v_cut, L, rho_g, ZZ, MI, FR, JI, FZ, Qt, ztab, vw, st, PW, CF, DXYZ, cx, cy,
+                              cz, margin)
+            for k in range(6):
+                FS[k] = 0.0
+            _weighted_sums(lo, v_cut, PW, W, FS)
+            F0 += FS[0]
+            F1 += FS[1]
+            F2 += FS[2]
+            F3 += FS[3]
+            F4 += FS[4]
+            F5 += FS[5]
+            n_cand = _compress(lo, v_cut, CF, cand, n_cand)
+            continue
+        for v in range(lo, v_cut):  # some hull point can leave the s-grid (rare): exact sums where needed
+            zz = Gz + a0 * VX[v] + a1 * VY[v] + a2 * VZ[v]
+            s = b0 * VX[v] + b1 * VY[v] + b2 * VZ[v]
+            if s < s0 or s >= s_hi:  # beyond the grid, exact sums
+                eta, p = _exact_point(zz, s, zp, comp, depth, rho_g)
+                n_exact_s += 1
+                m = -1
             else:
-                zz = Gz + a0 * VX[v] + a1 * VY[v] + a2 * VZ[v]
-                s = b0 * VX[v] + b1 * VY[v] + b2 * VZ[v]
-                if s < s0 or s >= s_hi:  # rare: beyond the grid, exact sums
-                    eta, p = _exact_point(zz, s, zp, comp, depth, rho_g)
-                    n_exact_s += 1
-                    m = -1
-                else:
-                    u = (s - s0) * inv_h
-                    m = int(u)
-                    fr = u - m
-                    eta = Qt[m, 0] + fr * Qt[m, 1]
-                    uz = (min(zz, 0.0) - z_bot) * inv_dz
-                    n_below += uz < 0.0
-                    uz = max(uz, 0.0)
-                    j = min(int(uz), n_zt - 2)
-                    fz = uz - j
+                u = (s - s0) * inv_h
+                m = int(u)
+                fr = u - m
+                eta = Qt[m, 0] + fr * Qt[m, 1]
+                uz = (min(zz, 0.0) - z_bot) * inv_dz
+                n_below += uz < 0.0
+                uz = max(uz, 0.0)
+                j = min(int(uz), n_zt - 2)
+                fz = uz - j
             if m >= 0:
                 pd = eta
                 if L > 0:
@@ -493,15 +553,15 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
             wet = d <= 0.0
             st[v] = 0 if wet else 3
             pw = p if wet else 0.0
-            F0 += pw * W[v, 0]
-            F1 += pw * W[v, 1]
-            F2 += pw * W[v, 2]
-            F3 += pw * W[v, 3]
-            F4 += pw * W[v, 4]
-            F5 += pw * W[v, 5]
+            F0 += pw * W[0, v]
+            F1 += pw * W[1, v]
+            F2 += pw * W[2, v]
+            F3 += pw * W[3, v]
+            F4 += pw * W[4, v]
+            F5 += pw * W[5, v]
             # a wet vertex of a waterline triangle has a dry neighbour: d > -c . |r_u - r_v|
             cand[n_cand] = v
-            n_cand += wet & (d > -(cx * DXYZ[v, 0] + cy * DXYZ[v, 1] + cz * DXYZ[v, 2] + margin))
+            n_cand += wet & (d > -(cx * DXYZ[0, v] + cy * DXYZ[1, v] + cz * DXYZ[2, v] + margin))
     if n_below > 0:  # below the depth table: exact pressure (the state, from the grid elevation, is kept)
         for v in range(nvm):
             if st[v] == 2:
@@ -512,12 +572,12 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
                 eta, p = _exact_point(zz, s, zp, comp, depth, rho_g)
                 if st[v] == 0:
                     dp = p - vw[1, v]
-                    F0 += dp * W[v, 0]
-                    F1 += dp * W[v, 1]
-                    F2 += dp * W[v, 2]
-                    F3 += dp * W[v, 3]
-                    F4 += dp * W[v, 4]
-                    F5 += dp * W[v, 5]
+                    F0 += dp * W[0, v]
+                    F1 += dp * W[1, v]
+                    F2 += dp * W[2, v]
+                    F3 += dp * W[3, v]
+                    F4 += dp * W[4, v]
+                    F5 += dp * W[5, v]
                 vw[1, v] = p
                 n_exact_z += 1
     counters[1] += n_exact_s + n_exact_z
@@ -770,7 +830,7 @@ class NonlinearHydro:
         DXYZ = np.zeros((nv, 3))
         for j in range(3):
             np.maximum.at(DXYZ, Tn[:, j], np.maximum(edge[:, j], edge[:, (j - 1) % 3]))
-        DXYZ = DXYZ.astype(np.float32)
+        DXYZ = np.ascontiguousarray(DXYZ.T, dtype=np.float32)  # (3, nv): rows read in vectorised loops
 
         # ------------------------------------------------ DEEP closed-form moments
         Pd = P[deep_sorted]
@@ -829,6 +889,10 @@ class NonlinearHydro:
             phi[-1] = 0.0
             cmat = np.vstack([np.ones(n_c), (gz @ phi).T])  # least-squares coefficients (orthonormal phi)
         self.nb_modes = Lr
+        if Lr < 3:  # zero modes up to 3: the vertex loop is written out for 3 (see _vertex_pressures)
+            phi = np.hstack([phi, np.zeros((n_zt, 3 - Lr))])
+            cmat = np.vstack([cmat, np.zeros((3 - Lr, n_c))])
+            Lr = 3
         ztab = np.zeros((n_zt, 2 * Lr))
         ztab[:, 0::2] = phi
         ztab[:-1, 1::2] = np.diff(phi, axis=0)
@@ -896,13 +960,14 @@ class NonlinearHydro:
         self._counters = np.zeros(4, np.int64)
         self.kernel_args = (
             fp, ip, comp, np.cos(ks).astype(f32), np.sin(ks).astype(f32), np.ascontiguousarray(cmat, f32), ztab,
-            np.ascontiguousarray(rel.T), rel[:, 0].copy(), rel[:, 1].copy(), rel[:, 2].copy(), W[:nbv, :6].copy(),
-            W[:, 6:].copy(), Tn.astype(np.int32), np.ascontiguousarray(NAt), vt_start, vt_adj,
+            np.ascontiguousarray(rel.T), rel[:, 0].copy(), rel[:, 1].copy(), rel[:, 2].copy(),
+            np.ascontiguousarray(W[:nbv, :6].T), np.ascontiguousarray(W[:, 6:].T), Tn.astype(np.int32), np.ascontiguousarray(NAt), vt_start, vt_adj,
             DXYZ, dvert, deep_hs, K, fam,
             np.zeros((Lr + 1, n_s), f32), np.zeros((4, n_s), f32), np.zeros(n_c, f32), np.zeros(n_c, f32),
             np.zeros((n_s, 2 * (Lr + 1))), np.zeros((2, n_c)), np.zeros((2, nv)), np.zeros(nv, np.int8),
             np.zeros(nv, np.int32), np.zeros(nt, np.int32), np.zeros(48), np.zeros((3, 3)),
-            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv))
+            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv),
+            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(6))
         """Arguments of :func:`nl_force_kernel` after ``(x6, z, out, counters)`` (names: KERNEL_ARG_NAMES)."""
         assert len(self.kernel_args) == len(KERNEL_ARG_NAMES)
 

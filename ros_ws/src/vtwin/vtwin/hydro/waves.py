@@ -38,6 +38,14 @@ import numpy as np
 from vtwin.base.errors import WaveRecordError
 from vtwin.hydro.hydrodb import wavenumber
 
+try:
+    from numba import njit
+except ImportError:  # pragma: no cover - numba is a hard dependency of the time-domain paths
+    njit = None
+
+ANCHOR_EVERY = 64
+"""Uniform times: exact phasors every this many samples, a rotation in between (see harmonic_series)."""
+
 
 @dataclass(frozen=True)
 class WaveField:
@@ -247,12 +255,59 @@ def harmonic_series(coef: np.ndarray, omega: np.ndarray, t: np.ndarray, *, unifo
         dt = (t[-1] - t[0]) / (t.size - 1)
         if dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12 * max(1.0, abs(t[-1]))):
             return _fft_series(coef, omega, t[0], dt, t.size, d_omega)
+    if njit is not None and t.size > 2 * ANCHOR_EVERY and omega.size:
+        dt = (t[-1] - t[0]) / (t.size - 1)
+        if dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12 * max(1.0, abs(t[-1]))):
+            return _rotated_series(coef, np.asarray(omega, float), t[0], dt, t.size)
     out = np.empty((t.size, nc))
     for s in range(0, t.size, chunk):
         tt = t[s:s + chunk]
         e = np.exp(-1j * np.outer(tt, omega))
         out[s:s + chunk] = (e @ coef).real
     return out
+
+
+def _rotated_series(coef, omega, t_start, dt, n_t):
+    """Uniform times, any frequencies: exp(-i omega (t_a + r dt)) = exp(-i omega t_a) exp(-i omega dt)^r.
+
+    The phasors are exact at every ANCHOR_EVERY-th sample (numpy exp) and rotated in between (a
+    complex product per component and sample, compiled): the rounding grows by ~1e-16 per rotation,
+    ~1e-14 of the amplitude before the next anchor, against ~n_components exp calls per sample for
+    the direct sum (6x faster at 200 components and 12 channels, benchmarks/timedomain.py).
+    """
+    n_a = (n_t + ANCHOR_EVERY - 1) // ANCHOR_EVERY
+    ta = t_start + dt * ANCHOR_EVERY * np.arange(n_a)
+    E = np.exp(-1j * np.outer(ta, omega))  # (n_a, n_c)
+    rot = np.exp(-1j * omega * dt)
+    out = np.empty((n_t, coef.shape[1]))
+    _rotate_kernel(np.ascontiguousarray(E.real), np.ascontiguousarray(E.imag), rot.real.copy(), rot.imag.copy(),
+                   np.ascontiguousarray(coef.real.T), np.ascontiguousarray(coef.imag.T), ANCHOR_EVERY, out)
+    return out
+
+
+if njit is not None:
+    @njit(cache=True, fastmath={"nsz", "arcp", "contract", "reassoc"})
+    def _rotate_kernel(Er, Ei, rr, ri, cr, ci, every, out):
+        """out[r, c] = sum_i cr[c, i] Re z_i - ci[c, i] Im z_i, z = E[anchor] rot^(r - anchor)."""
+        n_t, n_ch = out.shape
+        n_c = rr.shape[0]
+        zr = np.empty(n_c)
+        zi = np.empty(n_c)
+        for r in range(n_t):
+            if r % every == 0:
+                a = r // every
+                for i in range(n_c):
+                    zr[i] = Er[a, i]
+                    zi[i] = Ei[a, i]
+            for c in range(n_ch):
+                acc = 0.0
+                for i in range(n_c):
+                    acc += cr[c, i] * zr[i] - ci[c, i] * zi[i]
+                out[r, c] = acc
+            for i in range(n_c):
+                x = zr[i] * rr[i] - zi[i] * ri[i]
+                zi[i] = zr[i] * ri[i] + zi[i] * rr[i]
+                zr[i] = x
 
 
 def _fft_series(coef, omega, t_start, dt, n_t, d_omega):
