@@ -121,11 +121,15 @@ Z_TABLE_STEP_M = 0.05
 GRID_POINTS_PER_WAVELENGTH = 12
 KERNEL_ARG_NAMES = ("fp", "ip", "comp", "C", "S", "cm", "ztab", "VT", "VX", "VY", "VZ", "Wb", "Wa", "T", "NA",
                     "vt_start", "vt_adj", "DXYZ", "dvert", "deep_hs", "K", "fam", "Q", "Y", "a32", "b32", "Qt", "zp",
-                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS")
+                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS", "BS", "BB", "PC")
 """Names of :attr:`NonlinearHydro.kernel_args`, in order (see :func:`nl_force_kernel`)."""
 
 # int parameter slots of the kernel (ip array)
-_IP_NBV, _IP_NV, _IP_NBT, _IP_NT, _IP_L, _IP_FINITE, _IP_NDV = range(7)
+_IP_NBV, _IP_NV, _IP_NBT, _IP_NT, _IP_L, _IP_FINITE, _IP_NDV, _IP_STOP = range(8)
+PROFILE_STAGES = ("wave field (phasors at the CoG, s-grid)", "DEEP-set dry and rotation checks",
+                  "vertex pressures and sums", "waterline search", "waterline triangles (clipping)",
+                  "DEEP closed form + Froude-Krylov")
+"""Stages of nl_force_kernel; :meth:`NonlinearHydro.set_profile_stop` ends a call after one (profiling)."""
 # float parameter slots (fp array)
 (_FP_RHOG, _FP_CB, _FP_SB, _FP_G0X, _FP_G0Y, _FP_G0Z, _FP_S0, _FP_INVH, _FP_ZBOT, _FP_INVDZ,
  _FP_DEPTH) = range(11)
@@ -332,7 +336,7 @@ def _compress(lo, hi, CF, cand, n):
 @njit(cache=True, fastmath=_FM)
 def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, VY, VZ, Wb, Wa, T, NA, vt_start,
                     vt_adj, DXYZ, dvert, deep_hs, K, fam, Q, Y, a32, b32, Qt, zp, vw, st, cand, plist, o42, R,
-                    ZZ, MI, FR, JI, FZ, PW, CF, FS):
+                    ZZ, MI, FR, JI, FZ, PW, CF, FS, BS, BB, PC):
     """Pressure force and moment (6,) on the instantaneous wetted hull; see the module docstring.
 
     Arguments (numpy arrays; ``NonlinearHydro.kernel_args`` holds everything after ``counters`` in
@@ -365,6 +369,9 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
         float32 (n_c,) x 2, (n_s, 2 (L+1)), (2, n_c), (2, n_v) [d, p], int8 (n_v,), int32 (n_v,), int32 (n_t,),
         (48,), (3, 3), ZZ, MI, FR, JI, FZ : (n_v,) float, int64, float, int64, float, and PW (n_v,) float,
         CF (n_v,) int64, FS (6,)
+    BS : int64 (n_b + 2,) segment starts: n_b band buckets (hull side x length quarter), then the
+        DEEP-only vertices, then n_v; BB : (n_b + 1, 6) their boxes (x, y, z lo/hi, rest about G0)
+    PC : int64 (2,), incremented: vertices whose pressure was computed, waterline candidates (profile)
     """
     rho_g = fp[_FP_RHOG]
     cb = fp[_FP_CB]
@@ -414,6 +421,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
         zp[1, i] = zr * sn + zi * c
         margin += (abs(zr) + abs(zi)) * comp[i, 1]
     _grid(zp, cm, C, S, Q, Y, a32, b32, Qt)
+    if ip[_IP_STOP] == 1:  # profiling only (set_profile_stop)
+        return
     eta_min = np.inf
     eta_max = -np.inf
     slope = 0.0
@@ -468,6 +477,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
                 break
         if mode_all:
             counters[0] += 1
+    if ip[_IP_STOP] == 2:  # profiling only (set_profile_stop)
+        return
     nvm = ip[_IP_NV] if mode_all else ip[_IP_NBV]
     ntm = ip[_IP_NT] if mode_all else ip[_IP_NBT]
     W = Wa if mode_all else Wb
@@ -488,17 +499,29 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
     cx = abs(a0) + slope * abs(b0)
     cy = abs(a1) + slope * abs(b1)
     cz = abs(a2) + slope * abs(b2)
-    xy_reach = abs(a0) * max(-fp[_FP_BOX], fp[_FP_BOX + 3]) + abs(a1) * max(-fp[_FP_BOX + 1], fp[_FP_BOX + 4])
-    for seg in range(2 if mode_all else 1):
-        lo = 0 if seg == 0 else ip[_IP_NBV]
-        hi = ip[_IP_NBV] if seg == 0 else ip[_IP_NV]
-        # vertices are sorted by rest z: above z_cut every one is surely dry (far), nothing to compute
+    n_seg = BS.shape[0] - 2  # band buckets; segment n_seg is the DEEP-only vertices (whole-hull calls)
+    for seg in range(n_seg + 1 if mode_all else n_seg):
+        lo = BS[seg]
+        hi = BS[seg + 1]
+        # each segment is sorted by rest z: above z_cut every vertex is surely dry (far), nothing to compute.
+        # Its box bounds the rise a0 x + a1 y and the s-range, so the local crest, not the hull's highest
         v_cut = hi
         if inside and a2 > 0.0 and hi > lo:
-            z_cut = (eta_max - Gz + xy_reach) / a2
+            rise = min(a0 * BB[seg, 0], a0 * BB[seg, 1]) + min(a1 * BB[seg, 2], a1 * BB[seg, 3])
+            s_a = (min(b0 * BB[seg, 0], b0 * BB[seg, 1]) + min(b1 * BB[seg, 2], b1 * BB[seg, 3])
+                   + min(b2 * BB[seg, 4], b2 * BB[seg, 5]))
+            s_b = (max(b0 * BB[seg, 0], b0 * BB[seg, 1]) + max(b1 * BB[seg, 2], b1 * BB[seg, 3])
+                   + max(b2 * BB[seg, 4], b2 * BB[seg, 5]))
+            m_a = max(int((s_a - s0) * inv_h), 0)
+            m_b = min(int((s_b - s0) * inv_h) + 1, n_s - 1)
+            e_top = -np.inf
+            for m in range(m_a, m_b + 1):
+                e_top = max(e_top, Qt[m, 0])
+            z_cut = (e_top - Gz - rise) / a2
             v_cut = lo + np.searchsorted(VT[2, lo:hi], z_cut, side="right")
         for v in range(uint64(v_cut), uint64(hi)):  # surely dry, far from the surface
             st[v] = 2
+        PC[0] += v_cut - lo
         if inside:
             n_below += _vertex_prepass(VX, VY, VZ, lo, v_cut, Gz, a0, a1, a2, b0, b1, b2, s0, inv_h, z_bot, inv_dz,
                                        n_zt, ZZ, MI, FR, JI, FZ)
@@ -562,6 +585,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
             # a wet vertex of a waterline triangle has a dry neighbour: d > -c . |r_u - r_v|
             cand[n_cand] = v
             n_cand += wet & (d > -(cx * DXYZ[0, v] + cy * DXYZ[1, v] + cz * DXYZ[2, v] + margin))
+    if ip[_IP_STOP] == 3:  # profiling only (set_profile_stop)
+        return
     if n_below > 0:  # below the depth table: exact pressure (the state, from the grid elevation, is kept)
         for v in range(nvm):
             if st[v] == 2:
@@ -581,6 +606,7 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
                 vw[1, v] = p
                 n_exact_z += 1
     counters[1] += n_exact_s + n_exact_z
+    PC[1] += n_cand
     # ------------------------------------------------------------ waterline triangles
     n_part = 0
     if n_exact_s > 0:  # exact elevations break the candidate bound: look at every triangle
@@ -602,6 +628,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
                 take = (t < ntm) & ~(wu & ww) & ((v < iu) | ~wu) & ((v < iw) | ~ww)
                 plist[n_part] = t
                 n_part += take
+    if ip[_IP_STOP] == 4:  # profiling only (set_profile_stop)
+        return
     counters[3] += n_part
     for q in range(n_part):
         t = plist[q]
@@ -650,6 +678,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
         F3 += c3
         F4 += c4
         F5 += c5
+    if ip[_IP_STOP] == 5:  # profiling only (set_profile_stop)
+        return
     # ------------------------------------------------------------ DEEP set: closed form + linearised FK
     if not mode_all and ndv > 0:
         hs = o42[42:]
@@ -676,6 +706,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
         F3 += hs[3]
         F4 += hs[4]
         F5 += hs[5]
+    if ip[_IP_STOP] == 6:  # profiling only (set_profile_stop)
+        return
     # ------------------------------------------------------------ to hydro axes
     for j in range(3):
         out[j] = R[j, 0] * F0 + R[j, 1] * F1 + R[j, 2] * F2
@@ -798,9 +830,23 @@ class NonlinearHydro:
         used_deep[Tg[deep].ravel()] = True
         band_v = np.flatnonzero(used_band)
         deep_only = np.flatnonzero(used_deep & ~used_band)
-        band_v = band_v[np.argsort(V[band_v, 2], kind="stable")]
+        # band buckets: hull side x quarter of the length (equal counts), each sorted by rest z, so that
+        # the surely dry part of each is cut off at its own crest and heel (kernel: BS, BB)
+        rb = V[band_v] - self.G0
+        xq = np.quantile(rb[:, 0], [0.25, 0.5, 0.75]) if len(band_v) else np.zeros(3)
+        bucket = 2 * np.searchsorted(xq, rb[:, 0], side="right") + (rb[:, 1] < 0)
+        band_v = band_v[np.lexsort((V[band_v, 2], bucket))]
+        bucket = np.sort(bucket, kind="stable")
         deep_only = deep_only[np.argsort(V[deep_only, 2], kind="stable")]
         order_v = np.concatenate([band_v, deep_only])
+        counts = np.bincount(bucket, minlength=8) if len(band_v) else np.zeros(8, np.int64)
+        BS = np.concatenate([[0], np.cumsum(counts), [len(band_v) + len(deep_only)]]).astype(np.int64)
+        BB = np.zeros((9, 6))
+        for b in range(9):
+            pts = V[order_v[BS[b]:BS[b + 1]]] - self.G0
+            if len(pts):
+                BB[b, 0::2] = pts.min(axis=0)
+                BB[b, 1::2] = pts.max(axis=0)
         new_index = np.full(len(V), -1, np.int64)
         new_index[order_v] = np.arange(len(order_v))
         rel = V[order_v] - self.G0  # rest positions relative to G0
@@ -947,7 +993,7 @@ class NonlinearHydro:
         fp[_FP_ZBOT] = z_bot
         fp[_FP_INVDZ] = 1.0 / dz
         fp[_FP_DEPTH] = self.depth
-        ip = np.zeros(7, np.int64)
+        ip = np.zeros(8, np.int64)
         ip[_IP_NBV], ip[_IP_NV], ip[_IP_NBT], ip[_IP_NT] = nbv, nv, nbt, nt
         ip[_IP_L] = Lr
         ip[_IP_FINITE] = int(np.isfinite(self.depth))
@@ -967,7 +1013,7 @@ class NonlinearHydro:
             np.zeros((n_s, 2 * (Lr + 1))), np.zeros((2, n_c)), np.zeros((2, nv)), np.zeros(nv, np.int8),
             np.zeros(nv, np.int32), np.zeros(nt, np.int32), np.zeros(48), np.zeros((3, 3)),
             np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv),
-            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(6))
+            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(6), BS, BB, np.zeros(2, np.int64))
         """Arguments of :func:`nl_force_kernel` after ``(x6, z, out, counters)`` (names: KERNEL_ARG_NAMES)."""
         assert len(self.kernel_args) == len(KERNEL_ARG_NAMES)
 
@@ -998,6 +1044,19 @@ class NonlinearHydro:
     def counters(self) -> np.ndarray:
         """int64 (4,): fallbacks, exact points, calls, waterline triangles (pass to nl_force_kernel)."""
         return self._counters
+
+    def set_profile_stop(self, stage: int) -> None:
+        """Profiling only: end every kernel call after ``stage`` (1..6 of PROFILE_STAGES; 0 = full call).
+
+        The force is then incomplete; benchmarks/timedomain.py times the stages' cumulative cost."""
+        if not 0 <= int(stage) <= len(PROFILE_STAGES):
+            raise ValueError(f"stage must be 0..{len(PROFILE_STAGES)}, got {stage}")
+        self._arg("ip")[_IP_STOP] = int(stage)
+
+    @property
+    def profile_counts(self) -> np.ndarray:
+        """int64 (2,): vertices whose pressure was computed and waterline candidates, summed over calls."""
+        return self._arg("PC")
 
     # ------------------------------------------------------------------ evaluations
     def _check(self, x6, z):
