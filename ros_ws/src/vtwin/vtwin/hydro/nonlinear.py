@@ -125,7 +125,7 @@ KERNEL_ARG_NAMES = ("fp", "ip", "comp", "C", "S", "cm", "ztab", "VT", "VX", "VY"
 """Names of :attr:`NonlinearHydro.kernel_args`, in order (see :func:`nl_force_kernel`)."""
 
 # int parameter slots of the kernel (ip array)
-_IP_NBV, _IP_NV, _IP_NBT, _IP_NT, _IP_L, _IP_FINITE, _IP_NDV, _IP_STOP = range(8)
+_IP_NBV, _IP_NV, _IP_NBT, _IP_NT, _IP_L, _IP_FINITE, _IP_NDV, _IP_STOP, _IP_FULL_GRID = range(9)
 PROFILE_STAGES = ("wave field (phasors at the CoG, s-grid)", "DEEP-set dry and rotation checks",
                   "vertex pressures and sums", "waterline search", "waterline triangles (clipping)",
                   "DEEP closed form + Froude-Krylov")
@@ -180,51 +180,55 @@ def _exact_point(zz, s, zp, comp, depth, rho_g):
 
 
 @njit(cache=True, fastmath=_FM)
-def _grid(zp, cm, C, S, Q, Y, a32, b32, Qt):
+def _grid(zp, cm, C, S, Q, Y, a32, b32, Qt, m_lo, m_hi):
     """Qt[m, 2l] = Q_l(s_m) = sum_i c_il Re(Z_i e^{i k_i s_m}), Qt[m, 2l+1] = forward difference.
 
-    float32 products (``Y_i = Re(Z_i e^{i k_i s_m})`` then ``Q = c Y``, four components at a time):
-    the sums are ~1e-6 m accurate, far below the interpolation error, at half the memory traffic.
+    Only for the grid points m_lo..m_hi (those the hull spans at this pose; the differences up to
+    m_hi - 1).  float32 products (``Y_i = Re(Z_i e^{i k_i s_m})`` then ``Q = c Y``, four components at
+    a time): the sums are ~1e-6 m accurate, far below the interpolation error, at half the memory
+    traffic.  Unsigned loop indices: no negative-index wrap-around test, so the loops vectorise.
     """
     n_c, n_s = C.shape
     L1 = cm.shape[0]
+    lo = uint64(m_lo)
+    hi = uint64(m_hi + 1)
     for i in range(n_c):  # flush what would be a float32 subnormal (100x slower arithmetic) to zero
         a32[i] = zp[0, i] if abs(zp[0, i]) > 1e-30 else 0.0
         b32[i] = zp[1, i] if abs(zp[1, i]) > 1e-30 else 0.0
     for l in range(L1):
-        for m in range(n_s):
+        for m in range(lo, hi):
             Q[l, m] = 0.0
     n4 = n_c - n_c % 4
     for i in range(0, n4, 4):
         for q in range(4):
             aq = a32[i + q]
             bq = b32[i + q]
-            for m in range(n_s):
+            for m in range(lo, hi):
                 Y[q, m] = aq * C[i + q, m] - bq * S[i + q, m]
         for l in range(L1):
             c0 = cm[l, i]
             c1 = cm[l, i + 1]
             c2 = cm[l, i + 2]
             c3 = cm[l, i + 3]
-            for m in range(n_s):
+            for m in range(lo, hi):
                 Q[l, m] += (c0 * Y[0, m] + c1 * Y[1, m]) + (c2 * Y[2, m] + c3 * Y[3, m])
     for i in range(n4, n_c):
         aq = a32[i]
         bq = b32[i]
-        for m in range(n_s):
+        for m in range(lo, hi):
             Y[0, m] = aq * C[i, m] - bq * S[i, m]
         for l in range(L1):
             c0 = cm[l, i]
-            for m in range(n_s):
+            for m in range(lo, hi):
                 Q[l, m] += c0 * Y[0, m]
-    for m in range(n_s):
+    for m in range(lo, hi):
         for l in range(L1):
             Qt[m, 2 * l] = Q[l, m]
-    for m in range(n_s - 1):
+    for m in range(m_lo, m_hi):
         for l in range(L1):
             Qt[m, 2 * l + 1] = Qt[m + 1, 2 * l] - Qt[m, 2 * l]
     for l in range(L1):
-        Qt[n_s - 1, 2 * l + 1] = 0.0
+        Qt[m_hi, 2 * l + 1] = 0.0
 
 
 @njit(cache=True, fastmath=_FM, inline="always")
@@ -351,7 +355,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
     fp : float64 (21,) rho g, cos beta, sin beta, G0 (3), s-grid start, 1/h, z_bot, 1/dz, depth,
         bounding box of the rest positions about G0 (lo (3), hi (3)), largest |x|, |y|, |z| of the DEEP
         vertices, rho g V
-    ip : int64 (7,) band vertices, vertices, band triangles, triangles, L, finite depth, deep-check vertices
+    ip : int64 (9,) band vertices, vertices, band triangles, triangles, L, finite depth, deep-check vertices,
+        profiling stop (0: none), full grid (1: every grid point, else only those the hull spans)
     comp : (n_c, 2) [k_i, (k_i h)^2 / 8 * 1.01]
     C, S : float32 (n_c, n_s) cos(k_i s_m), sin(k_i s_m)
     cm : float32 (L + 1, n_c) depth-mode coefficients c_il (row 0 = 1)
@@ -420,19 +425,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
         zp[0, i] = zr * c - zi * sn
         zp[1, i] = zr * sn + zi * c
         margin += (abs(zr) + abs(zi)) * comp[i, 1]
-    _grid(zp, cm, C, S, Q, Y, a32, b32, Qt)
-    if ip[_IP_STOP] == 1:  # profiling only (set_profile_stop)
-        return
-    eta_min = np.inf
-    eta_max = -np.inf
-    slope = 0.0
-    for m in range(n_s):
-        e = Qt[m, 0]
-        eta_min = min(eta_min, e)
-        eta_max = max(eta_max, e)
-        slope = max(slope, abs(Qt[m, 1]))
-    slope *= inv_h
-    # can any hull point leave the s-grid (bounding box of the rest positions, rotated)?
+    # can any hull point leave the s-grid (bounding box of the rest positions, rotated)?  If not, the
+    # grid is needed only where the hull is: points m_lo..m_hi
     s_lo_b = 0.0
     s_hi_b = 0.0
     for k, bk in enumerate((b0, b1, b2)):
@@ -441,6 +435,23 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
         s_lo_b += min(bk * lo_k, bk * hi_k)
         s_hi_b += max(bk * lo_k, bk * hi_k)
     inside = (s_lo_b >= s0) & (s_hi_b < s_hi)
+    m_lo = 0
+    m_hi = n_s - 1
+    if inside and ip[_IP_FULL_GRID] == 0:
+        m_lo = int((s_lo_b - s0) * inv_h)
+        m_hi = min(int((s_hi_b - s0) * inv_h) + 1, n_s - 1)
+    _grid(zp, cm, C, S, Q, Y, a32, b32, Qt, m_lo, m_hi)
+    if ip[_IP_STOP] == 1:  # profiling only (set_profile_stop)
+        return
+    eta_min = np.inf
+    eta_max = -np.inf
+    slope = 0.0
+    for m in range(m_lo, m_hi + 1):
+        e = Qt[m, 0]
+        eta_min = min(eta_min, e)
+        eta_max = max(eta_max, e)
+        slope = max(slope, abs(Qt[m, 1]))
+    slope *= inv_h
     # ------------------------------------------------------------ can the DEEP set be dry?
     mode_all = False
     ndv = ip[_IP_NDV]
@@ -512,8 +523,8 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
                    + min(b2 * BB[seg, 4], b2 * BB[seg, 5]))
             s_b = (max(b0 * BB[seg, 0], b0 * BB[seg, 1]) + max(b1 * BB[seg, 2], b1 * BB[seg, 3])
                    + max(b2 * BB[seg, 4], b2 * BB[seg, 5]))
-            m_a = max(int((s_a - s0) * inv_h), 0)
-            m_b = min(int((s_b - s0) * inv_h) + 1, n_s - 1)
+            m_a = max(int((s_a - s0) * inv_h), m_lo)
+            m_b = min(int((s_b - s0) * inv_h) + 1, m_hi)
             e_top = -np.inf
             for m in range(m_a, m_b + 1):
                 e_top = max(e_top, Qt[m, 0])
@@ -993,7 +1004,7 @@ class NonlinearHydro:
         fp[_FP_ZBOT] = z_bot
         fp[_FP_INVDZ] = 1.0 / dz
         fp[_FP_DEPTH] = self.depth
-        ip = np.zeros(8, np.int64)
+        ip = np.zeros(9, np.int64)
         ip[_IP_NBV], ip[_IP_NV], ip[_IP_NBT], ip[_IP_NT] = nbv, nv, nbt, nt
         ip[_IP_L] = Lr
         ip[_IP_FINITE] = int(np.isfinite(self.depth))
@@ -1129,7 +1140,12 @@ class NonlinearHydro:
         CoG); points must lie within the tables (``|s - s_G|`` in the grid, ``z >= z_bottom_m``).
         """
         x6, z = self._check(x6, z)
-        nl_force_kernel(x6, z, np.empty(6), np.zeros(4, np.int64), *self.kernel_args)
+        ip = self._arg("ip")
+        ip[_IP_FULL_GRID] = 1  # the whole grid, not only where the hull is
+        try:
+            nl_force_kernel(x6, z, np.empty(6), np.zeros(4, np.int64), *self.kernel_args)
+        finally:
+            ip[_IP_FULL_GRID] = 0
         pts = np.atleast_2d(np.asarray(points, float))
         fp, Qt, ztab = self._arg("fp"), self._arg("Qt"), self._arg("ztab")
         uh = np.array([self._cb, self._sb, 0.0])
