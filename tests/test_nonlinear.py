@@ -288,3 +288,59 @@ def test_bad_arguments(dual):
         nl.force(np.zeros(6), np.zeros(3, complex))
     with pytest.raises(ValueError, match=r"shape \(6,\)"):
         nl.force(np.zeros(5), np.zeros(1, complex))
+
+
+# ----------------------------------------------------------------------------- issue 17: the fast path's parts
+def test_partial_grid_gives_the_full_grid_force(dual):
+    """The s-grid is computed only where the hull spans at the pose: the force is that of the full grid
+    (the same columns, the same arithmetic; the bounds taken from the partial grid are only tighter)."""
+    from vtwin.hydro.nonlinear import _IP_FULL_GRID
+
+    for heading_deg in (90, 160):
+        wf = _sea(dual, math.radians(heading_deg))
+        nl = NonlinearHydro(dual, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
+        ip = nl._arg("ip")
+        rng = np.random.default_rng(heading_deg)
+        for _ in range(6):
+            x6 = _random_pose(rng)
+            z = wf.phasors(rng.uniform(0.0, 3600.0))
+            f = nl.force(x6, z)
+            ip[_IP_FULL_GRID] = 1
+            try:
+                f_full = nl.force(x6, z)
+            finally:
+                ip[_IP_FULL_GRID] = 0
+            assert np.allclose(f, f_full, rtol=0, atol=1e-9 * np.linalg.norm(f_full)), (heading_deg, x6)
+
+
+def test_band_buckets_partition_the_band_vertices(dual):
+    """8 buckets (hull side x length quarter), each sorted by rest z, then the DEEP-only vertices."""
+    wf = _sea(dual, math.radians(120))
+    nl = NonlinearHydro(dual, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
+    BS, BB, VT, ip = nl._arg("BS"), nl._arg("BB"), nl._arg("VT"), nl._arg("ip")
+    assert BS[0] == 0 and BS[-2] == ip[0] and BS[-1] == ip[1] and np.all(np.diff(BS) >= 0)
+    for b in range(len(BS) - 1):
+        seg = VT[:, BS[b]:BS[b + 1]]
+        if seg.shape[1]:
+            assert np.all(np.diff(seg[2]) >= 0)  # rest z ascending: the dry part is one tail
+            assert np.all(seg.min(axis=1) >= BB[b, 0::2] - 1e-12) and np.all(seg.max(axis=1) <= BB[b, 1::2] + 1e-12)
+    assert np.count_nonzero(np.diff(BS[:-1])) >= 6  # the band really is split (both sides, several quarters)
+
+
+def test_profile_stop_and_counts(dual):
+    from vtwin.hydro.nonlinear import PROFILE_STAGES
+
+    wf = _sea(dual, math.radians(90), hs=3.0)
+    nl = NonlinearHydro(dual, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
+    x6 = np.array([0.1, 0.2, 0.1, 0.04, 0.01, 0.0])
+    z = wf.phasors(77.0)
+    full = nl.force(x6, z)
+    assert nl.profile_counts[0] > 0 and nl.profile_counts[1] > 0
+    nl.set_profile_stop(1)
+    out = np.full(6, np.nan)
+    nl_force_kernel(x6, z, out, np.zeros(4, np.int64), *nl.kernel_args)
+    assert np.all(np.isnan(out))  # stopped after the wave field: nothing written
+    nl.set_profile_stop(0)
+    assert np.array_equal(nl.force(x6, z), full)
+    with pytest.raises(ValueError, match="stage must be"):
+        nl.set_profile_stop(len(PROFILE_STAGES) + 1)

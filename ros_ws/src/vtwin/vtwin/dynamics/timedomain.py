@@ -308,13 +308,13 @@ def _sparse_state_space(Ar, Br, Cr):
 # ----------------------------------------------------------------------------- numba kernels
 @njit(cache=True)
 def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
-           conv, Kt, vhist, hist_n, dt, dy):
+           conv, Kt, vhist, hist_n, dt, dy, force):
     """Fill dy = dy/dt at a stage; ``f`` is the forcing row at the stage time (excitation, [FK],
-    well heads); ``frac`` the stage offset in half steps (0, 1, 2) for the convolution."""
+    well heads); ``frac`` the stage offset in half steps (0, 1, 2) for the convolution; ``force`` (6,)
+    work array."""
     nw = wJ.shape[0]
     x = y[0:6]
     v = y[6:12]
-    force = np.empty(6)
     for i in range(6):
         force[i] = f[i] + Rnl[i] + Rs[i] * (0.5 * frac * dt) - Bl[i] * v[i] - B2[0, i] * v[i] * abs(v[i])
         ex = abs(x[i]) - B2[1, i]
@@ -434,20 +434,30 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, 
     Outputs y and the acceleration at the start of every step with (step0 + n) % out_every == 0.
     Returns (number of outputs written, new hist_n, largest number of sub-steps used).
     """
+    work = np.empty((5, y.size))
+    return _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss,
+                      wmass, wstiff, Rnl, Rs, conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub,
+                      work, np.empty(F.shape[1]), np.empty(6))
+
+
+@njit(cache=True)
+def _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+               conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub, work, f, force):
+    """_rk4_chunk with its work arrays given (``work`` (5, y.size), ``f`` a forcing row, ``force`` (6,)):
+    the nonlinear loop calls it once per step without allocating."""
     n = y.size
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    tmp = np.empty(n)
-    f = np.empty(F.shape[1])
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    tmp = work[4]
     n_out = n_out0
     most = 1
     for s in range(n_steps):
         ti = k0 + 2 * s
         _row(F, ti, f)
         _deriv(y, f, 0, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
-               conv, Kt, vhist, hist_n, dt, k1)
+               conv, Kt, vhist, hist_n, dt, k1, force)
         if (step0 + s) % out_every == 0:
             # 6 DOF displacements and velocities, then the well columns (not the radiation states)
             for i in range(12):
@@ -468,21 +478,21 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, 
             if sub > 0:
                 _row(F, p0, f)
                 _deriv(y, f, 0, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
-                       conv, Kt, vhist, hist_n, dt, k1)
+                       conv, Kt, vhist, hist_n, dt, k1, force)
             for i in range(n):
                 tmp[i] = y[i] + 0.5 * h * k1[i]
             _row(F, p0 + 1.0 / nsub, f)
             _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
-                   conv, Kt, vhist, hist_n, dt, k2)
+                   conv, Kt, vhist, hist_n, dt, k2, force)
             for i in range(n):
                 tmp[i] = y[i] + 0.5 * h * k2[i]
             _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
-                   conv, Kt, vhist, hist_n, dt, k3)
+                   conv, Kt, vhist, hist_n, dt, k3, force)
             for i in range(n):
                 tmp[i] = y[i] + h * k3[i]
             _row(F, p0 + 2.0 / nsub, f)
             _deriv(tmp, f, 2, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
-                   conv, Kt, vhist, hist_n, dt, k4)
+                   conv, Kt, vhist, hist_n, dt, k4, force)
             for i in range(n):
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         if conv:
@@ -507,6 +517,9 @@ def _nl_block(y, nblk, step0, t_rel0, dt, F, nf6, Minv, K, Khs, Bl, B2, nr, Ap, 
     n_out = 0
     most = 1
     nc = z.shape[0]
+    work = np.empty((5, y.size))
+    frow = np.empty(F.shape[1])
+    force = np.empty(6)
     for s in range(nblk):
         t = t_rel0 + s * dt
         r = 1.0
@@ -541,9 +554,9 @@ def _nl_block(y, nblk, step0, t_rel0, dt, F, nf6, Minv, K, Khs, Bl, B2, nr, Ap, 
         for i in range(6):
             Rprev[i] = Rnl[i]
         state[0] = 1
-        n_out, hist_n, m = _rk4_chunk(y, 2 * s, 1, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
+        n_out, hist_n, m = _rk4_steps(y, 2 * s, 1, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
                                       Cv, wJ, wloss, wmass, wstiff, Rnl, Rs, conv, Kt, vhist, hist_n, out_every,
-                                      step0 + s, out_y, out_a, n_out, max_sub)
+                                      step0 + s, out_y, out_a, n_out, max_sub, work, frow, force)
         if m > most:
             most = m
         for i in range(nc):
@@ -1073,7 +1086,7 @@ class TimeDomainTwin:
                     dy = np.zeros(ny)
                     # (nonlinear: the remainder of the last step is kept for this final sample)
                     _deriv(y, Fb[0].copy(), 0, nf6, Minv, self.K, Bl, B2, *SP, wl.J, wl.loss, wl.mass,
-                           wl.stiff, Rnl, Rs, conv, Kt, vhist, hist_n, dt, dy)
+                           wl.stiff, Rnl, Rs, conv, Kt, vhist, hist_n, dt, dy, np.empty(6))
                     out_y[0, :12] = y[:12]
                     out_y[0, 12:] = y[12 + nr:]
                     out_a[0] = dy[6:12]

@@ -48,7 +48,9 @@ linear on the triangle, i.e. for the hydrostatic part).
    earth-fixed grid gives no limit on the horizontal excursion and the DEEP translation exactly
    (step 5).  Linear interpolation: error ``<= sum_i |z_i| (k_i h)^2 / 8`` (3.4 % of the
    *shortest* component's amplitude; a few mm, ~2e-3 sigma_eta RMS, in a JONSWAP sea whose short
-   components are small -- tested).
+   components are small -- tested).  Only the grid points the hull spans at the pose are computed
+   (its rest bounding box rotated; in beam seas about 40 of 69 on dual_draft), the whole grid when a
+   point can leave it or for :meth:`NonlinearHydro.field_fast`; the force is the same (tested).
 3. **Depth modes instead of a z-grid.**  ``f_i(z) - 1`` on ``[z_bot, 0]`` is approximated by
    ``sum_l c_il phi_l(z)``, ``phi_l`` the leading right singular vectors of ``|A_i| (f_i(z_j) - 1)``
    (amplitude weighted: optimal in the RMS pressure error for this sea), the smallest rank ``L``
@@ -67,8 +69,12 @@ linear on the triangle, i.e. for the hydrostatic part).
    vertices.  The waterline triangles (wet and dry vertices) are corrected exactly (their dry
    sub-triangle of the linear pressure removed); they are found from the wet vertices within one
    edge of the surface (``|d_u - d_v| <= (|a| + slope |b|) . |r_u - r_v|``), not by a scan.
-   Vertices are sorted by rest height: those surely above the highest crest are skipped in one
-   step.  ``F = R F_rest[:3]``, ``M = R F_rest[3:]``.
+   The band vertices are split into 8 buckets (hull side x quarter of the length), each sorted by
+   rest height: in each, those surely above the local crest (the highest grid elevation over the
+   bucket's s-range, the bucket's box rotated) are skipped in one step.  The rest go through three
+   passes with unsigned indices (numba then drops the negative-index wrap-around test and the loops
+   vectorise): cells, pressures and states (the 3 depth modes written out; fewer are padded with
+   zero modes), then the six weighted sums as dot products.  ``F = R F_rest[:3]``, ``M = R F_rest[3:]``.
 5. **DEEP: O(1) hydrostatics, O(n_c) Froude-Krylov.**  ``-rho g z`` is linear in the rest
    positions once ``R, x`` are given: ``F_rest = rho g (G_z S1 + S2 a)``, ``M_rest = rho g (G_z T1
    + T2 a)``, ``a = R^T e_z``, ``S1 = sum n A``, ``S2 = int n r^T dS``, ``T1 = int r x n dS``, ``T2 =
@@ -89,10 +95,10 @@ linear on the triangle, i.e. for the hydrostatic part).
 
 Accuracy against the reference (``tests/test_nonlinear.py``: random poses, 200-component JONSWAP,
 Hs 4.5 m, deep and finite depth, wells): every component within 0.5 % of the norm, seen <= 7e-4
-(forces, and moments divided by the half-length).  Cost per call, dual_draft 3 m mesh, 200
-components, on this shared 2-core machine: ~48 us (Hs 2 m, or beam seas), ~60 us (Hs 4.5 m head
-seas: 6.5 m band); the vertex loop (~7 ns per submerged band vertex) and the grid product
-(~10 us) dominate.
+(forces, and moments divided by the half-length).  ``benchmarks/timedomain.py`` measures it on the
+poses of runs at the time-domain validation page's sea states, and the cost per call by stage
+(:data:`PROFILE_STAGES`, :meth:`NonlinearHydro.set_profile_stop`): its ``results/timedomain.txt``
+has the figures.
 """
 
 from __future__ import annotations
