@@ -44,7 +44,28 @@ def _refine(values: np.ndarray, max_step: float, must_include=()) -> np.ndarray:
     return np.array(out)
 
 
-def offsets_mesh(off: OffsetsHull, *, panel_size: float, z_levels=(), name="hull") -> PanelMesh:
+def _prismatic_intervals(off: OffsetsHull) -> np.ndarray:
+    """(n_stations - 1,) bool: the sections at both ends of the interval are the same (a prism there)."""
+    hb = np.asarray(off.half_breadths, float)
+    return np.all(np.abs(np.diff(hb, axis=0)) <= 1e-9, axis=1)
+
+
+def _refine_stations(off: OffsetsHull, panel_size: float, prismatic_step: float | None) -> np.ndarray:
+    """Stations refined to ``panel_size``; where the hull is a prism between two stations, to
+    ``prismatic_step`` if given (the surface there is the same for any spacing along x)."""
+    if not prismatic_step or prismatic_step <= panel_size:
+        return _refine(off.stations_x, panel_size)
+    x = np.asarray(off.stations_x, float)
+    prism = _prismatic_intervals(off)
+    out = [x[:1]]
+    for i in range(len(x) - 1):
+        step = prismatic_step if prism[i] else panel_size
+        out.append(_refine(x[i:i + 2], step)[1:])
+    return np.concatenate(out)
+
+
+def offsets_mesh(off: OffsetsHull, *, panel_size: float, z_levels=(), name="hull",
+                 prismatic_step: float | None = None) -> PanelMesh:
     """Closed panel mesh of a hull given by an offsets table.
 
     Parameters
@@ -53,8 +74,11 @@ def offsets_mesh(off: OffsetsHull, *, panel_size: float, z_levels=(), name="hull
     panel_size : target panel edge length, m
     z_levels : heights (m) that must be mesh lines, e.g. the drafts, so the
         still waterline does not cut panels
+    prismatic_step : panel length along x where the hull is a prism between two stations (same
+        section at both), m; None: ``panel_size`` everywhere.  The surface is the same; only the
+        sampling along x changes (the nonlinear Froude-Krylov mesh uses it in oblique and beam seas)
     """
-    xs = _refine(off.stations_x, panel_size)
+    xs = _refine_stations(off, panel_size, prismatic_step)
     zs = _refine(off.waterlines_z, panel_size / 2.0, must_include=z_levels)
     # bilinear interpolation of the table on the refined grid (linear in z, then in x)
     hz = np.array([np.interp(zs, off.waterlines_z, row) for row in off.half_breadths])
@@ -98,7 +122,8 @@ def offsets_mesh(off: OffsetsHull, *, panel_size: float, z_levels=(), name="hull
     port = PanelMesh(v, f, name)
     # make every face point away from the hull's inside (simpler than getting each block's winding right)
     port = _orient_outward(port, xs, zs, h)
-    port = subdivide_long_panels(port, 1.5 * panel_size)
+    port = subdivide_long_panels(port, 1.5 * panel_size,
+                                 max_edge_x=1.5 * max(panel_size, prismatic_step or panel_size))
     # side-shell panels where the half-breadth is zero lie in the centre plane: with their
     # mirror images they would form a zero-thickness double sheet inside the hull
     on_centre = np.all(np.abs(port.vertices[port.faces][:, :, 1]) < 1e-9, axis=1)
@@ -132,8 +157,19 @@ def _orient_outward(mesh: PanelMesh, xs, zs, h) -> PanelMesh:
     return PanelMesh(mesh.vertices, faces, mesh.name)
 
 
-def subdivide_long_panels(mesh: PanelMesh, max_edge: float) -> PanelMesh:
+def _splits(e1, e2, max_edge, max_edge_x):
+    """Pieces for a pair of opposite quad edges: by their length, with ``max_edge_x`` for edges along x
+    (both exactly parallel to the x-axis: a prismatic stretch, where the split changes nothing)."""
+    along_x = max_edge_x is not None and not np.any(np.abs(e1[1:]) > 1e-9) and not np.any(np.abs(e2[1:]) > 1e-9)
+    lim = max(max_edge, max_edge_x) if along_x else max_edge
+    return int(np.ceil(max(np.linalg.norm(e1), np.linalg.norm(e2)) / lim - 1e-9))
+
+
+def subdivide_long_panels(mesh: PanelMesh, max_edge: float, *, max_edge_x: float | None = None) -> PanelMesh:
     """Split quads with an edge longer than ``max_edge`` bilinearly into smaller quads.
+
+    ``max_edge_x`` (default ``max_edge``): the limit for edges parallel to the x-axis (panels long along
+    x in a prismatic stretch stay whole; every other edge keeps ``max_edge``).
 
     Where a table's rising bottom or a flat of side falls between two waterlines, a
     panel can be far wider than the grid spacing.  The split is non-conforming
@@ -150,9 +186,8 @@ def subdivide_long_panels(mesh: PanelMesh, max_edge: float) -> PanelMesh:
         if f[2] == f[3]:
             faces.append(f)
             continue
-        lu = max(np.linalg.norm(p[1] - p[0]), np.linalg.norm(p[2] - p[3]))
-        lw = max(np.linalg.norm(p[3] - p[0]), np.linalg.norm(p[2] - p[1]))
-        nu, nw = int(np.ceil(lu / max_edge - 1e-9)), int(np.ceil(lw / max_edge - 1e-9))
+        nu, nw = _splits(p[1] - p[0], p[2] - p[3], max_edge, max_edge_x), _splits(p[3] - p[0], p[2] - p[1], max_edge,
+                                                                                 max_edge_x)
         if nu <= 1 and nw <= 1:
             faces.append(f)
             continue
@@ -249,34 +284,37 @@ _MESH_CACHE: dict = {}  # (hull, panel size, drafts, name) -> PanelMesh; meshes 
 _MESH_CACHE_MAX = 16
 
 
-def hull_mesh(vessel: Vessel, *, panel_size: float | None = None) -> PanelMesh:
+def hull_mesh(vessel: Vessel, *, panel_size: float | None = None, prismatic_step: float | None = None) -> PanelMesh:
     """Whole-hull mesh of a vessel in the body frame, with the drafts as mesh lines.
 
-    Cached per hull definition, panel size and drafts (variants of one vessel that differ in KG,
-    damping, wells or points, as the diagnosis builds by the hundred, share one mesh)."""
+    ``prismatic_step``: panel length along x where an offsets (or box) hull is a prism between two
+    stations (:func:`offsets_mesh`); mesh-file hulls are taken as they are.  Cached per hull
+    definition, panel sizes and drafts (variants of one vessel that differ in KG, damping, wells or
+    points, as the diagnosis builds by the hundred, share one mesh)."""
     import pickle
 
     ps = panel_size or vessel.hydro.panel_size
     h = vessel.hull
-    key = (pickle.dumps(h), float(ps), float(vessel.loading.draft_aft), float(vessel.loading.draft_fwd), vessel.name)
+    key = (pickle.dumps(h), float(ps), float(prismatic_step or 0.0), float(vessel.loading.draft_aft),
+           float(vessel.loading.draft_fwd), vessel.name)
     hit = _MESH_CACHE.get(key)
     if hit is not None and not isinstance(h, MeshFileHull):
         return hit
-    m = _hull_mesh(vessel, ps)
+    m = _hull_mesh(vessel, ps, prismatic_step)
     if len(_MESH_CACHE) >= _MESH_CACHE_MAX:
         _MESH_CACHE.pop(next(iter(_MESH_CACHE)))
     _MESH_CACHE[key] = m
     return m
 
 
-def _hull_mesh(vessel: Vessel, ps: float) -> PanelMesh:
+def _hull_mesh(vessel: Vessel, ps: float, prismatic_step: float | None = None) -> PanelMesh:
     h = vessel.hull
     if isinstance(h, MeshFileHull):
         m = load_mesh_file(h, vessel.name)
     else:
         off = box_offsets(h) if isinstance(h, BoxHull) else h
         levels = [vessel.loading.draft_aft, vessel.loading.draft_fwd]
-        m = offsets_mesh(off, panel_size=ps, z_levels=levels, name=vessel.name)
+        m = offsets_mesh(off, panel_size=ps, z_levels=levels, name=vessel.name, prismatic_step=prismatic_step)
     if m.enclosed_volume() <= 0:
         raise VesselFileError(vessel.path or vessel.name, "hull",
                               "mesh normals point into the hull (negative enclosed volume); "

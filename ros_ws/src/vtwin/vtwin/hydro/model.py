@@ -68,12 +68,13 @@ class VesselModel:
         """Position of a body-frame point relative to the CoG, in hydro-frame axes (m)."""
         return self.to_hydro(r_body) - self.cog_hydro
 
-    def hull_mesh_hydro(self, panel_size: float | None = None) -> PanelMesh:
-        """Whole-hull mesh in the hydro frame (for BEM and nonlinear hydrostatics)."""
+    def hull_mesh_hydro(self, panel_size: float | None = None, *, prismatic_step: float | None = None) -> PanelMesh:
+        """Whole-hull mesh in the hydro frame (for BEM and nonlinear hydrostatics; ``prismatic_step``:
+        :func:`vtwin.hydro.hull.hull_mesh`)."""
         from vtwin.hydro.hull import hull_mesh
 
         R, t = self.body_to_hydro
-        return hull_mesh(self.vessel, panel_size=panel_size).transformed(R, t)
+        return hull_mesh(self.vessel, panel_size=panel_size, prismatic_step=prismatic_step).transformed(R, t)
 
     @property
     def point_names(self):

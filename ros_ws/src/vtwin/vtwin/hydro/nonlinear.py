@@ -127,7 +127,7 @@ Z_TABLE_STEP_M = 0.05
 GRID_POINTS_PER_WAVELENGTH = 12
 KERNEL_ARG_NAMES = ("fp", "ip", "comp", "C", "S", "cm", "ztab", "VT", "VX", "VY", "VZ", "Wb", "Wa", "T", "NA",
                     "vt_start", "vt_adj", "DXYZ", "dvert", "deep_hs", "K", "fam", "Q", "Y", "a32", "b32", "Qt", "zp",
-                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS", "BS", "BB", "PC")
+                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS", "BS", "BB", "PC", "ADJ6", "HIGH", "DH")
 """Names of :attr:`NonlinearHydro.kernel_args`, in order (see :func:`nl_force_kernel`)."""
 
 # int parameter slots of the kernel (ip array)
@@ -142,6 +142,7 @@ PROFILE_STAGES = ("wave field (phasors at the CoG, s-grid)", "DEEP-set dry and r
 _FP_BOX = 11  # 6 slots: bounding box (lo, hi) of the rest positions about G0
 _FP_DEEPR = 17  # 3 slots: largest |x|, |y|, |z| of the DEEP vertices about G0
 _FP_FSCALE = 20  # rho g V, N: scale of the DEEP linearisation's error budget
+PRISMATIC_STEP_MAX = 3.0  # longest panel along x in a prismatic stretch, in panel sizes (NonlinearHydro)
 ROTATION_TOL = 1e-3  # DEEP Froude-Krylov: second-order rotation remainder allowed (RMS), fraction of rho g V
 
 
@@ -247,8 +248,11 @@ def _waterline_correction(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, pa, pb
     sub-triangle ``(a, a + tb (b - a), a + tc (c - a))`` (one wet vertex) or the full triangle minus
     it (two): correction ``sign (I_sub - p_a w_a)``, ``I_sub`` the sub-triangle's P1 integral.
     """
-    tb = da / (da - db)
-    tc = da / (da - dc)
+    eb = da - db  # nonzero: a is on the other side of the surface from b and c
+    ec = da - dc
+    r = da / (eb * ec)  # one division instead of two
+    tb = r * ec
+    tc = r * eb
     qb = pa + tb * (pb - pa)
     qc = pa + tc * (pc - pa)
     ps = pa + qb + qc
@@ -346,7 +350,7 @@ def _compress(lo, hi, CF, cand, n):
 @njit(cache=True, fastmath=_FM)
 def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, VY, VZ, Wb, Wa, T, NA, vt_start,
                     vt_adj, DXYZ, dvert, deep_hs, K, fam, Q, Y, a32, b32, Qt, zp, vw, st, cand, plist, o42, R,
-                    ZZ, MI, FR, JI, FZ, PW, CF, FS, BS, BB, PC):
+                    ZZ, MI, FR, JI, FZ, PW, CF, FS, BS, BB, PC, ADJ6, HIGH, DH):
     """Pressure force and moment (6,) on the instantaneous wetted hull; see the module docstring.
 
     Arguments (numpy arrays; ``NonlinearHydro.kernel_args`` holds everything after ``counters`` in
@@ -383,6 +387,9 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
     BS : int64 (n_b + 2,) segment starts: n_b band buckets (hull side x length quarter), then the
         DEEP-only vertices, then n_v; BB : (n_b + 1, 6) their boxes (x, y, z lo/hi, rest about G0)
     PC : int64 (2,), incremented: vertices whose pressure was computed, waterline candidates (profile)
+    ADJ6 : int32 (n_v, 6, 3) vt_adj per vertex at a fixed width, padded with (n_t, v, v); HIGH : int8 (n_v,)
+        1 where a vertex has more than 6 triangles (then vt_start/vt_adj are read)
+    DH : (3, n_h) the vertices of the convex hull of the DEEP vertices (rest, about G0)
     """
     rho_g = fp[_FP_RHOG]
     cb = fp[_FP_CB]
@@ -474,7 +481,13 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
             e2 += t
         mode_all = e2 > (ROTATION_TOL * fp[_FP_FSCALE]) ** 2
         thr = min(eta_min, 0.0) - margin
-        for q in range(ndv if not mode_all else 0):
+        # the highest DEEP vertex is a vertex of the set's convex hull (DH): if it is surely below every
+        # trough, so is the whole set, and the per-vertex test is skipped
+        z_top = -np.inf
+        for q in range(DH.shape[1]):
+            z_top = max(z_top, a0 * DH[0, q] + a1 * DH[1, q] + a2 * DH[2, q])
+        n_check = ndv if (not mode_all and Gz + z_top >= thr) else 0
+        for q in range(n_check):
             v = dvert[q]
             zz = Gz + a0 * VT[0, v] + a1 * VT[1, v] + a2 * VT[2, v]
             if zz < thr:
@@ -634,14 +647,26 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
                 n_part += 1
     else:
         for q in range(n_cand):
-            v = cand[q]
-            for e in range(vt_start[v], vt_start[v + 1]):
-                t = vt_adj[e, 0]
-                iu = vt_adj[e, 1]
-                iw = vt_adj[e, 2]
+            vi = cand[q]
+            if HIGH[vi]:  # more than 6 triangles around it (rare): the compressed rows
+                for e in range(vt_start[vi], vt_start[vi + 1]):
+                    t = vt_adj[e, 0]
+                    iu = vt_adj[e, 1]
+                    iw = vt_adj[e, 2]
+                    wu = st[iu] == 0
+                    ww = st[iw] == 0
+                    # waterline triangle, taken once: from its wet vertex of lowest index
+                    take = (t < ntm) & ~(wu & ww) & ((vi < iu) | ~wu) & ((vi < iw) | ~ww)
+                    plist[n_part] = t
+                    n_part += take
+                continue
+            v = uint64(vi)
+            for e in range(6):  # fixed width (padded with a triangle index >= ntm): unrolled, no wrap-around
+                t = ADJ6[v, e, 0]
+                iu = uint64(ADJ6[v, e, 1])
+                iw = uint64(ADJ6[v, e, 2])
                 wu = st[iu] == 0
                 ww = st[iw] == 0
-                # waterline triangle, taken once: from its wet vertex of lowest index
                 take = (t < ntm) & ~(wu & ww) & ((v < iu) | ~wu) & ((v < iw) | ~ww)
                 plist[n_part] = t
                 n_part += take
@@ -779,6 +804,12 @@ class NonlinearHydro:
         rest point minus ``motion_margin_m`` + 35 % of the half-beam + 5 % of the half-length,
         i.e. heel ~20 deg and trim ~3 deg; deeper points are evaluated exactly)
     wells : subtract the open wells' prisms (default True, as the hydrostatics do)
+    prismatic_step_m : panel length along the hull's x where it is a prism between two stations of
+        its offsets (the same section at both: the surface is the same for any spacing there), m.
+        "auto": the panel size divided by ``|cos|`` of the wave heading relative to the hull's x-axis,
+        at most PRISMATIC_STEP_MAX panel sizes -- the same number of points per apparent wavelength
+        along x as the panel size gives along the waves (beam seas: 3 panel sizes; head seas: the
+        panel size, no change).  None: the panel size everywhere (the BEM mesh)
 
     Attributes
     ----------
@@ -788,7 +819,7 @@ class NonlinearHydro:
     """
 
     def __init__(self, model, *, omega, amplitude, heading, band_depth_m=None, panel_size=None,
-                 s_margin_m=20.0, motion_margin_m=2.0, z_bottom_m=None, wells=True):
+                 s_margin_m=20.0, motion_margin_m=2.0, z_bottom_m=None, wells=True, prismatic_step_m="auto"):
         from vtwin.hydro.hull import well_meshes
 
         v = model.vessel
@@ -814,8 +845,15 @@ class NonlinearHydro:
         self.band_depth_m = float(band_depth_m) if band_depth_m is not None else 4.0 * sigma + motion_margin_m
 
         # ------------------------------------------------ mesh: hull (+1) and open wells (-1), hydro frame
-        hull = model.hull_mesh_hydro(panel_size)
         ps = panel_size or v.hydro.panel_size
+        if isinstance(prismatic_step_m, str):
+            if prismatic_step_m != "auto":
+                raise ValueError(f"prismatic_step_m must be 'auto', None or a length in m, got {prismatic_step_m!r}")
+            ux = np.asarray(model.body_to_hydro[0], float)[:, 0]  # the hull's x-axis in the hydro frame
+            c = abs(ux[0] * cb + ux[1] * sb)
+            prismatic_step_m = ps / max(c, 1.0 / PRISMATIC_STEP_MAX)
+        self.prismatic_step_m = float(prismatic_step_m) if prismatic_step_m else float(ps)
+        hull = model.hull_mesh_hydro(panel_size, prismatic_step=self.prismatic_step_m)
         parts = [(hull, 1.0)]
         if wells:
             Rb, tb = model.body_to_hydro
@@ -889,6 +927,15 @@ class NonlinearHydro:
         o = np.argsort(flat_v, kind="stable")
         vt_adj = np.ascontiguousarray(flat_adj[o], dtype=np.int32)
         vt_start = np.concatenate([[0], np.cumsum(np.bincount(flat_v, minlength=nv))]).astype(np.int64)
+        deg = np.diff(vt_start)
+        HIGH = (deg > 6).astype(np.int8)
+        ADJ6 = np.empty((nv, 6, 3), np.int32)
+        ADJ6[:, :, 0] = nt
+        ADJ6[:, :, 1] = np.arange(nv)[:, None]
+        ADJ6[:, :, 2] = np.arange(nv)[:, None]
+        slot = np.arange(len(vt_adj)) - np.repeat(vt_start[:-1], deg)  # position of each entry around its vertex
+        low = np.repeat(deg <= 6, deg)
+        ADJ6[np.repeat(np.arange(nv), deg)[low], slot[low]] = vt_adj[low]
         edge = np.abs(P - np.roll(P, -1, axis=1))  # (nt, 3 edges, xyz): edge j from vertex j to j + 1
         DXYZ = np.zeros((nv, 3))
         for j in range(3):
@@ -909,6 +956,14 @@ class NonlinearHydro:
                 deep_hs[3:, 1:] += np.cross(mids[:, q], NAd).T @ mids[:, q] / 3.0
         self._deep_hs = deep_hs
         dvert = np.unique(Tn[deep_sorted].ravel()).astype(np.int32)
+        DH = np.ascontiguousarray(rel[dvert].T) if len(dvert) else np.zeros((3, 0))
+        if len(dvert) > 4:
+            from scipy.spatial import ConvexHull, QhullError
+
+            try:
+                DH = np.ascontiguousarray(rel[dvert][ConvexHull(rel[dvert]).vertices].T)
+            except QhullError:  # a flat DEEP set (a bottom only): every vertex is checked
+                pass
 
         # ------------------------------------------------ s-grid (body-following) and depth modes
         uh = np.array([cb, sb, 0.0])
@@ -1030,7 +1085,7 @@ class NonlinearHydro:
             np.zeros((n_s, 2 * (Lr + 1))), np.zeros((2, n_c)), np.zeros((2, nv)), np.zeros(nv, np.int8),
             np.zeros(nv, np.int32), np.zeros(nt, np.int32), np.zeros(48), np.zeros((3, 3)),
             np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv),
-            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(6), BS, BB, np.zeros(2, np.int64))
+            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(6), BS, BB, np.zeros(2, np.int64), ADJ6, HIGH, DH)
         """Arguments of :func:`nl_force_kernel` after ``(x6, z, out, counters)`` (names: KERNEL_ARG_NAMES)."""
         assert len(self.kernel_args) == len(KERNEL_ARG_NAMES)
 
