@@ -296,18 +296,32 @@ def _csr(M):
 
 
 def _sparse_state_space(Ar, Br, Cr):
-    """(nr, Ar, Br and Cr^T as compressed rows) for the kernels: a block-diagonal Ar costs 2 nr
-    multiplications per stage instead of nr^2."""
+    """(nr, Ar, Br and Cr^T as compressed rows, DS) for the kernels: a block-diagonal Ar costs 2 nr
+    multiplications per stage instead of nr^2.  DS (15, nr): where Ar is tridiagonal (the fit's 2x2
+    blocks always are), its three diagonals (rows 0-2: Ar[k, k-1], Ar[k, k], Ar[k, k+1]), Br^T (rows
+    3-8) and Cr (rows 9-14) as dense rows, which the derivative reads in vectorised loops; (0, 0)
+    otherwise (the compressed rows are used)."""
     nr = int(Ar.shape[0])
     if nr == 0:
         e_i, e_f = np.zeros(1, np.int64), np.zeros(0, np.int64)
-        return (0, e_i, e_f, np.zeros(0), e_i, e_f, np.zeros(0), e_i, e_f, np.zeros(0))
-    return (nr, *_csr(Ar), *_csr(Br), *_csr(np.asarray(Cr).T))
+        return (0, e_i, e_f, np.zeros(0), e_i, e_f, np.zeros(0), e_i, e_f, np.zeros(0), np.zeros((0, 0)))
+    Ar, Br, Cr = np.asarray(Ar, float), np.asarray(Br, float), np.asarray(Cr, float)
+    i, j = np.nonzero(Ar)
+    DS = np.zeros((0, 0))
+    if not len(i) or np.abs(i - j).max() <= 1:
+        DS = np.zeros((15, nr))
+        k = np.arange(nr)
+        DS[0, 1:] = Ar[k[1:], k[1:] - 1]
+        DS[1] = Ar[k, k]
+        DS[2, :-1] = Ar[k[:-1], k[:-1] + 1]
+        DS[3:9] = Br.T
+        DS[9:15] = Cr
+    return (nr, *_csr(Ar), *_csr(Br), *_csr(Cr.T), DS)
 
 
 # ----------------------------------------------------------------------------- numba kernels
 @njit(cache=True)
-def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
            conv, Kt, vhist, hist_n, dt, dy, force):
     """Fill dy = dy/dt at a stage; ``f`` is the forcing row at the stage time (excitation, [FK],
     well heads); ``frac`` the stage offset in half steps (0, 1, 2) for the convolution; ``force`` (6,)
@@ -344,8 +358,23 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
                 for j in range(6):
                     s += h * (Kt[c2, i, j] * vhist[n, j] + Kt[0, i, j] * v[j])
             force[i] -= s
+    elif DS.shape[0] > 0:
+        # state-space memory, Ar tridiagonal: dense rows (DS), contiguous loops over the states
+        v0, v1, v2, v3, v4, v5 = v[0], v[1], v[2], v[3], v[4], v[5]
+        for jd in range(6):
+            acc = 0.0
+            for k in range(nr):
+                acc += DS[9 + jd, k] * y[12 + k]
+            force[jd] -= acc
+        for k in range(nr):
+            dy[12 + k] = (DS[1, k] * y[12 + k] + DS[3, k] * v0 + DS[4, k] * v1 + DS[5, k] * v2 + DS[6, k] * v3
+                          + DS[7, k] * v4 + DS[8, k] * v5)
+        for k in range(1, nr):
+            dy[12 + k] += DS[0, k] * y[11 + k]
+        for k in range(nr - 1):
+            dy[12 + k] += DS[2, k] * y[13 + k]
     else:
-        # state-space memory; Ar, Br, Cr^T in compressed-row form (Ar is block diagonal, 2x2 blocks)
+        # state-space memory; Ar, Br, Cr^T in compressed-row form
         xr = y[12:12 + nr]
         for k in range(nr):
             xk = xr[k]
@@ -427,7 +456,7 @@ def _substeps(y, dy, f, nf6, nr, wJ, wloss, wmass, wstiff, dt, max_sub):
 
 
 @njit(cache=True)
-def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
                conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub):
     """Advance ``y`` by n_steps RK4 steps; F[k] is the forcing at half-step k (k0 = 2 * first step).
 
@@ -435,13 +464,13 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, 
     Returns (number of outputs written, new hist_n, largest number of sub-steps used).
     """
     work = np.empty((5, y.size))
-    return _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss,
+    return _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss,
                       wmass, wstiff, Rnl, Rs, conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub,
                       work, np.empty(F.shape[1]), np.empty(6))
 
 
 @njit(cache=True)
-def _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+def _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
                conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub, work, f, force):
     """_rk4_chunk with its work arrays given (``work`` (5, y.size), ``f`` a forcing row, ``force`` (6,)):
     the nonlinear loop calls it once per step without allocating."""
@@ -456,7 +485,7 @@ def _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, 
     for s in range(n_steps):
         ti = k0 + 2 * s
         _row(F, ti, f)
-        _deriv(y, f, 0, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+        _deriv(y, f, 0, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
                conv, Kt, vhist, hist_n, dt, k1, force)
         if (step0 + s) % out_every == 0:
             # 6 DOF displacements and velocities, then the well columns (not the radiation states)
@@ -477,21 +506,21 @@ def _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, 
             p0 = ti + 2.0 * sub / nsub
             if sub > 0:
                 _row(F, p0, f)
-                _deriv(y, f, 0, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+                _deriv(y, f, 0, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
                        conv, Kt, vhist, hist_n, dt, k1, force)
             for i in range(n):
                 tmp[i] = y[i] + 0.5 * h * k1[i]
             _row(F, p0 + 1.0 / nsub, f)
-            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k2, force)
             for i in range(n):
                 tmp[i] = y[i] + 0.5 * h * k2[i]
-            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+            _deriv(tmp, f, 1, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k3, force)
             for i in range(n):
                 tmp[i] = y[i] + h * k3[i]
             _row(F, p0 + 2.0 / nsub, f)
-            _deriv(tmp, f, 2, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, wJ, wloss, wmass, wstiff, Rnl, Rs,
+            _deriv(tmp, f, 2, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
                    conv, Kt, vhist, hist_n, dt, k4, force)
             for i in range(n):
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -508,7 +537,7 @@ def _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, 
 
 
 @njit(cache=True)
-def _nl_block(y, nblk, step0, t_rel0, dt, F, nf6, Minv, K, Khs, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv,
+def _nl_block(y, nblk, step0, t_rel0, dt, F, nf6, Minv, K, Khs, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS,
               wJ, wloss, wmass, wstiff, Rnl, Rs, Rprev, state, conv, Kt, vhist, hist_n, out_every, out_y, out_a,
               max_sub, z, rot, ramp_s, F0, exclude, alpha, slow_x, slow_r, zr, x6, outF, counters, kargs):
     """Nonlinear steps without leaving compiled code: per step the pressure force on the instantaneous
@@ -555,7 +584,7 @@ def _nl_block(y, nblk, step0, t_rel0, dt, F, nf6, Minv, K, Khs, Bl, B2, nr, Ap, 
             Rprev[i] = Rnl[i]
         state[0] = 1
         n_out, hist_n, m = _rk4_steps(y, 2 * s, 1, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
-                                      Cv, wJ, wloss, wmass, wstiff, Rnl, Rs, conv, Kt, vhist, hist_n, out_every,
+                                      Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs, conv, Kt, vhist, hist_n, out_every,
                                       step0 + s, out_y, out_a, n_out, max_sub, work, frow, force)
         if m > most:
             most = m

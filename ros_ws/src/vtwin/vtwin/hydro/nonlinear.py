@@ -127,7 +127,7 @@ Z_TABLE_STEP_M = 0.05
 GRID_POINTS_PER_WAVELENGTH = 12
 KERNEL_ARG_NAMES = ("fp", "ip", "comp", "C", "S", "cm", "ztab", "VT", "VX", "VY", "VZ", "Wb", "Wa", "T", "NA",
                     "vt_start", "vt_adj", "DXYZ", "dvert", "deep_hs", "K", "fam", "Q", "Y", "a32", "b32", "Qt", "zp",
-                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS", "BS", "BB", "PC", "ADJ6", "HIGH", "DH")
+                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS", "BS", "BB", "PC", "ADJ6", "HIGH", "DH", "KV", "CT", "ST")
 """Names of :attr:`NonlinearHydro.kernel_args`, in order (see :func:`nl_force_kernel`)."""
 
 # int parameter slots of the kernel (ip array)
@@ -350,7 +350,7 @@ def _compress(lo, hi, CF, cand, n):
 @njit(cache=True, fastmath=_FM)
 def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, VY, VZ, Wb, Wa, T, NA, vt_start,
                     vt_adj, DXYZ, dvert, deep_hs, K, fam, Q, Y, a32, b32, Qt, zp, vw, st, cand, plist, o42, R,
-                    ZZ, MI, FR, JI, FZ, PW, CF, FS, BS, BB, PC, ADJ6, HIGH, DH):
+                    ZZ, MI, FR, JI, FZ, PW, CF, FS, BS, BB, PC, ADJ6, HIGH, DH, KV, CT, ST):
     """Pressure force and moment (6,) on the instantaneous wetted hull; see the module docstring.
 
     Arguments (numpy arrays; ``NonlinearHydro.kernel_args`` holds everything after ``counters`` in
@@ -390,6 +390,7 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
     ADJ6 : int32 (n_v, 6, 3) vt_adj per vertex at a fixed width, padded with (n_t, v, v); HIGH : int8 (n_v,)
         1 where a vertex has more than 6 triangles (then vt_start/vt_adj are read)
     DH : (3, n_h) the vertices of the convex hull of the DEEP vertices (rest, about G0)
+    KV : (n_c,) k_i; CT, ST : float32 (n_s, n_c) C and S transposed (the row at the CoG, contiguous)
     """
     rho_g = fp[_FP_RHOG]
     cb = fp[_FP_CB]
@@ -419,25 +420,32 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
     table = (ug >= -0.5) & (ug < n_s - 0.5)
     mg = int(round(ug)) if table else 0
     dsg = sG - (s0 + mg / inv_h)
-    for i in range(n_c):
-        if table:
-            x = comp[i, 0] * dsg  # |x| <= pi / 12: truncation < 6e-10
+    if table:  # the grid's row at the CoG (CT, ST: the tables transposed) and the Taylor step: vectorises
+        mr = uint64(mg)
+        for i in range(n_c):
+            x = KV[i] * dsg  # |x| <= pi / 12: truncation < 6e-10
             x2 = x * x
             cd = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0))
             sd = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)))
-            cg = C[i, mg]
-            sg = S[i, mg]
+            cg = CT[mr, i]
+            sg = ST[mr, i]
             c = cg * cd - sg * sd
             sn = sg * cd + cg * sd
-        else:
+            zr = z[i].real
+            zi = z[i].imag
+            zp[0, i] = zr * c - zi * sn
+            zp[1, i] = zr * sn + zi * c
+    else:
+        for i in range(n_c):
             th = comp[i, 0] * sG
             c = math.cos(th)
             sn = math.sin(th)
-        zr = z[i].real
-        zi = z[i].imag
-        zp[0, i] = zr * c - zi * sn
-        zp[1, i] = zr * sn + zi * c
-        margin += (abs(zr) + abs(zi)) * comp[i, 1]
+            zr = z[i].real
+            zi = z[i].imag
+            zp[0, i] = zr * c - zi * sn
+            zp[1, i] = zr * sn + zi * c
+    for i in range(n_c):
+        margin += (abs(z[i].real) + abs(z[i].imag)) * comp[i, 1]
     # can any hull point leave the s-grid (bounding box of the rest positions, rotated)?  If not, the
     # grid is needed only where the hull is: points m_lo..m_hi
     s_lo_b = 0.0
@@ -1085,7 +1093,8 @@ class NonlinearHydro:
             np.zeros((n_s, 2 * (Lr + 1))), np.zeros((2, n_c)), np.zeros((2, nv)), np.zeros(nv, np.int8),
             np.zeros(nv, np.int32), np.zeros(nt, np.int32), np.zeros(48), np.zeros((3, 3)),
             np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv),
-            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(6), BS, BB, np.zeros(2, np.int64), ADJ6, HIGH, DH)
+            np.zeros(nv), np.zeros(nv, np.int64), np.zeros(6), BS, BB, np.zeros(2, np.int64), ADJ6, HIGH, DH,
+            self.k.copy(), np.ascontiguousarray(np.cos(ks).T.astype(f32)), np.ascontiguousarray(np.sin(ks).T.astype(f32)))
         """Arguments of :func:`nl_force_kernel` after ``(x6, z, out, counters)`` (names: KERNEL_ARG_NAMES)."""
         assert len(self.kernel_args) == len(KERNEL_ARG_NAMES)
 
