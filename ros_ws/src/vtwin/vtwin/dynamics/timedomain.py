@@ -320,23 +320,22 @@ def _sparse_state_space(Ar, Br, Cr):
 
 
 # ----------------------------------------------------------------------------- numba kernels
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no allocation, no reference counting of its array arguments
 def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
            conv, Kt, vhist, hist_n, dt, dy, force):
     """Fill dy = dy/dt at a stage; ``f`` is the forcing row at the stage time (excitation, [FK],
     well heads); ``frac`` the stage offset in half steps (0, 1, 2) for the convolution; ``force`` (6,)
     work array."""
     nw = wJ.shape[0]
-    x = y[0:6]
-    v = y[6:12]
+    # (no slices of y: a view costs reference counting on every call)
     for i in range(6):
-        force[i] = f[i] + Rnl[i] + Rs[i] * (0.5 * frac * dt) - Bl[i] * v[i] - B2[0, i] * v[i] * abs(v[i])
-        ex = abs(x[i]) - B2[1, i]
+        force[i] = f[i] + Rnl[i] + Rs[i] * (0.5 * frac * dt) - Bl[i] * y[6 + i] - B2[0, i] * y[6 + i] * abs(y[6 + i])
+        ex = abs(y[i]) - B2[1, i]
         if ex > 0.0:
-            force[i] -= B2[2, i] * ex if x[i] > 0.0 else -B2[2, i] * ex
+            force[i] -= B2[2, i] * ex if y[i] > 0.0 else -B2[2, i] * ex
         s = 0.0
         for j in range(6):
-            s += K[i, j] * x[j]
+            s += K[i, j] * y[j]
         force[i] -= s
     # radiation memory
     if conv:
@@ -356,11 +355,11 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
             if c2 > 0:
                 h = 0.25 * c2 * dt  # (c dt / 2) with c dt = c2 dt / 2
                 for j in range(6):
-                    s += h * (Kt[c2, i, j] * vhist[n, j] + Kt[0, i, j] * v[j])
+                    s += h * (Kt[c2, i, j] * vhist[n, j] + Kt[0, i, j] * y[6 + j])
             force[i] -= s
     elif DS.shape[0] > 0:
         # state-space memory, Ar tridiagonal: dense rows (DS), contiguous loops over the states
-        v0, v1, v2, v3, v4, v5 = v[0], v[1], v[2], v[3], v[4], v[5]
+        v0, v1, v2, v3, v4, v5 = y[6 + 0], y[6 + 1], y[6 + 2], y[6 + 3], y[6 + 4], y[6 + 5]
         for jd in range(6):
             acc = 0.0
             for k in range(nr):
@@ -375,16 +374,15 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
             dy[12 + k] += DS[2, k] * y[13 + k]
     else:
         # state-space memory; Ar, Br, Cr^T in compressed-row form
-        xr = y[12:12 + nr]
         for k in range(nr):
-            xk = xr[k]
+            xk = y[12 + k]
             for q in range(Cp[k], Cp[k + 1]):
                 force[Ci[q]] -= Cv[q] * xk
             s = 0.0
             for q in range(Ap[k], Ap[k + 1]):
-                s += Av[q] * xr[Ai[q]]
+                s += Av[q] * y[12 + Ai[q]]
             for q in range(Bp[k], Bp[k + 1]):
-                s += Bv[q] * v[Bi[q]]
+                s += Bv[q] * y[6 + Bi[q]]
             dy[12 + k] = s
     # well water columns
     o = 12 + nr
@@ -393,7 +391,7 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
         zd = y[o + nw + w]
         wd = 0.0
         for j in range(6):
-            wd += wJ[w, j] * v[j]
+            wd += wJ[w, j] * y[6 + j]
         u = zd - wd
         fr = -wloss[w] * u * abs(u)
         dy[o + w] = zd
@@ -401,14 +399,14 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
         for j in range(6):
             force[j] -= wJ[w, j] * fr
     for i in range(6):
-        dy[i] = v[i]
+        dy[i] = y[6 + i]
         s = 0.0
         for j in range(6):
             s += Minv[i, j] * force[j]
         dy[6 + i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no allocation, no reference counting of its array arguments
 def _row(F, pos, out):
     """Forcing at fractional half-step position ``pos`` (linear between the tabulated rows)."""
     i0 = int(pos)
@@ -421,7 +419,7 @@ def _row(F, pos, out):
         out[c] = F[i0, c] + a * (F[i0 + 1, c] - F[i0, c]) if a != 0.0 else F[i0, c]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no allocation, no reference counting of its array arguments
 def _substeps(y, dy, f, nf6, nr, wJ, wloss, wmass, wstiff, dt, max_sub):
     """Sub-steps per step for the stiff orifice flow of a restricted well.
 
@@ -469,7 +467,7 @@ def _rk4_chunk(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, 
                       work, np.empty(F.shape[1]), np.empty(6))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no allocation, no reference counting of its array arguments
 def _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS, wJ, wloss, wmass, wstiff, Rnl, Rs,
                conv, Kt, vhist, hist_n, out_every, step0, out_y, out_a, n_out0, max_sub, work, f, force):
     """_rk4_chunk with its work arrays given (``work`` (5, y.size), ``f`` a forcing row, ``force`` (6,)):
@@ -536,19 +534,17 @@ def _rk4_steps(y, k0, n_steps, dt, F, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, 
     return n_out, hist_n, most
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no allocation, no reference counting of its array arguments
 def _nl_block(y, nblk, step0, t_rel0, dt, F, nf6, Minv, K, Khs, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci, Cv, DS,
               wJ, wloss, wmass, wstiff, Rnl, Rs, Rprev, state, conv, Kt, vhist, hist_n, out_every, out_y, out_a,
-              max_sub, z, rot, ramp_s, F0, exclude, alpha, slow_x, slow_r, zr, x6, outF, counters, kargs):
+              max_sub, z, rot, ramp_s, F0, exclude, alpha, slow_x, slow_r, zr, x6, outF, counters, kargs, work, frow,
+              force):
     """Nonlinear steps without leaving compiled code: per step the pressure force on the instantaneous
     wetted surface (vtwin.hydro.nonlinear.nl_force_kernel), the remainder R and its slope, one RK4 step, and
     the phasors advanced by exp(-i w dt).  ``state[0]`` = 1 once a previous R exists."""
     n_out = 0
     most = 1
     nc = z.shape[0]
-    work = np.empty((5, y.size))
-    frow = np.empty(F.shape[1])
-    force = np.empty(6)
     for s in range(nblk):
         t = t_rel0 + s * dt
         r = 1.0
@@ -1103,7 +1099,8 @@ class TimeDomainTwin:
                     y, nblk, step, step * dt, dt, Fb, nf6, Minv, self.K, model.stiffness, Bl, B2, *SP, wl.J, wl.loss,
                     wl.mass, wl.stiff, Rnl, Rs, R_prev, nl_state, conv, Kt, vhist, hist_n, opts.output_every,
                     out_y, out_a, MAX_SUBSTEPS, z, rot, float(opts.ramp_s), F0, exclude, alpha, slow_x, slow_r,
-                    np.empty_like(z), np.empty(6), np.empty(6), nl._counters, nl.kernel_args)
+                    np.empty_like(z), np.empty(6), np.empty(6), nl._counters, nl.kernel_args,
+                    np.empty((5, y.size)), np.empty(Fb.shape[1]), np.empty(6))
                 max_sub_used = max(max_sub_used, most)
             elif nblk:
                 n_out, hist_n, most = _rk4_chunk(y, 0, nblk, dt, Fb, nf6, Minv, self.K, Bl, B2, *SP,

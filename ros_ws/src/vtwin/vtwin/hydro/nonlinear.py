@@ -147,7 +147,7 @@ ROTATION_TOL = 1e-3  # DEEP Froude-Krylov: second-order rotation remainder allow
 
 
 # ============================================================================ numba kernels
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, _nrt=False)
 def _rotation(phi, theta, psi, R):
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
@@ -186,7 +186,7 @@ def _exact_point(zz, s, zp, comp, depth, rho_g):
     return eta, rho_g * (pd - zz)
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, _nrt=False)
 def _grid(zp, cm, C, S, Q, Y, a32, b32, Qt, m_lo, m_hi):
     """Qt[m, 2l] = Q_l(s_m) = sum_i c_il Re(Z_i e^{i k_i s_m}), Qt[m, 2l+1] = forward difference.
 
@@ -268,7 +268,7 @@ def _waterline_correction(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, pa, pb
     return f * nx, f * ny, f * nz, Y * nz - Z * ny, Z * nx - X * nz, X * ny - Y * nx
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, _nrt=False)
 def _vertex_prepass(VX, VY, VZ, lo, hi, Gz, a0, a1, a2, b0, b1, b2, s0, inv_h, z_bot, inv_dz, n_zt, ZZ, MI, FR, JI, FZ):
     """Vertex heights and table cells, branch-free over 1-D arrays so that it vectorises (SIMD).
 
@@ -294,7 +294,7 @@ def _vertex_prepass(VX, VY, VZ, lo, hi, Gz, a0, a1, a2, b0, b1, b2, s0, inv_h, z
     return n_below
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, _nrt=False)
 def _vertex_pressures(lo, hi, L, rho_g, ZZ, MI, FR, JI, FZ, Qt, ztab, vw, st, PW, CF, DXYZ, cx, cy, cz, margin):
     """Inside the tables: elevation, pressure and state of vertices lo..hi-1 (from the prepass's cells).
 
@@ -328,7 +328,7 @@ def _vertex_pressures(lo, hi, L, rho_g, ZZ, MI, FR, JI, FZ, Qt, ztab, vw, st, PW
         CF[v] = wet & (d > -(cx * DXYZ[0, v] + cy * DXYZ[1, v] + cz * DXYZ[2, v] + margin))
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, _nrt=False)
 def _weighted_sums(lo, hi, PW, W, F):
     """F[k] += sum_v PW[v] W[k, v], k = 0..5 (contiguous rows: six vectorised dot products)."""
     for k in range(6):
@@ -338,7 +338,7 @@ def _weighted_sums(lo, hi, PW, W, F):
         F[k] += acc
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _compress(lo, hi, CF, cand, n):
     """Append the vertices v in lo..hi-1 with CF[v] to cand[n:], return the new count."""
     for v in range(uint64(lo), uint64(hi)):
@@ -347,7 +347,7 @@ def _compress(lo, hi, CF, cand, n):
     return n
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, _nrt=False)
 def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, VY, VZ, Wb, Wa, T, NA, vt_start,
                     vt_adj, DXYZ, dvert, deep_hs, K, fam, Q, Y, a32, b32, Qt, zp, vw, st, cand, plist, o42, R,
                     ZZ, MI, FR, JI, FZ, PW, CF, FS, BS, BB, PC, ADJ6, HIGH, DH, KV, CT, ST):
