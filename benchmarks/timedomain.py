@@ -217,7 +217,7 @@ def _profile(md):
     X, Z = _run_poses(td, wf, nl, 2000)
     Zr, Zi = np.ascontiguousarray(Z.real), np.ascontiguousarray(Z.imag)
 
-    @njit
+    @njit(_nrt=False)  # as the time-domain loop calls it (no reference counting of the kernel's arrays)
     def drive(X, Zr, Zi, out, counters, args):
         for k in range(X.shape[0]):
             N.nl_force_kernel(X[k], Zr[k] + 1j * Zi[k], out, counters, *args)

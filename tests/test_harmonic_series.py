@@ -17,7 +17,7 @@ def _direct(coef, omega, t):
     return (np.exp(-1j * np.outer(t, omega)) @ coef).real
 
 
-@pytest.mark.parametrize("n_t,dt,t0", [(3 * 3600 * 20 + 1, 0.05, 12.3), (1000, 0.1, -5.0), (2 * W.ANCHOR_EVERY + 1, 0.01, 0.0),
+@pytest.mark.parametrize("n_t,dt,t0", [(3 * 3600 * 20 + 1, 0.05, 12.3), (1000, 0.1, -5.0), (W.MIN_ROTATED, 0.01, 0.0), (2 * W.ANCHOR_EVERY + 1, 0.01, 0.0),
                                       (W.ANCHOR_EVERY * 5, 0.2, 1e4)])
 def test_rotated_series_matches_direct_sum(n_t, dt, t0):
     rng = np.random.default_rng(n_t)
@@ -36,6 +36,6 @@ def test_non_uniform_and_short_times_use_the_direct_sum():
     coef = rng.standard_normal((50, 2)) + 1j * rng.standard_normal((50, 2))
     t = np.sort(rng.uniform(0.0, 600.0, 500))  # not uniform
     assert np.array_equal(W.harmonic_series(coef, omega, t), _direct(coef, omega, t))
-    t = 0.1 * np.arange(2 * W.ANCHOR_EVERY)  # too short for the rotation to pay
+    t = 0.1 * np.arange(W.MIN_ROTATED - 1)  # too short for the rotation to pay
     assert np.array_equal(W.harmonic_series(coef, omega, t), _direct(coef, omega, t))
     assert W.harmonic_series(coef[:, 0], omega, t).shape == (t.size, 1)

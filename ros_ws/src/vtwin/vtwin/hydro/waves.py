@@ -45,6 +45,8 @@ except ImportError:  # pragma: no cover - numba is a hard dependency of the time
 
 ANCHOR_EVERY = 64
 """Uniform times: exact phasors every this many samples, a rotation in between (see harmonic_series)."""
+MIN_ROTATED = 16
+"""Fewest uniform times for the rotation (below, the direct sum: its exp calls are few anyway)."""
 
 
 @dataclass(frozen=True)
@@ -255,7 +257,7 @@ def harmonic_series(coef: np.ndarray, omega: np.ndarray, t: np.ndarray, *, unifo
         dt = (t[-1] - t[0]) / (t.size - 1)
         if dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12 * max(1.0, abs(t[-1]))):
             return _fft_series(coef, omega, t[0], dt, t.size, d_omega)
-    if njit is not None and t.size > 2 * ANCHOR_EVERY and omega.size:
+    if njit is not None and t.size >= MIN_ROTATED and omega.size:
         dt = (t[-1] - t[0]) / (t.size - 1)
         if dt > 0 and np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12 * max(1.0, abs(t[-1]))):
             return _rotated_series(coef, np.asarray(omega, float), t[0], dt, t.size)
