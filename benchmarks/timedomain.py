@@ -288,10 +288,12 @@ def _accuracy(md, base_dir, n_pose=12):
     for hs, wf in _validation_seas(md, ds).items():
         wf, _ = wf.band_limited(float(ds.omega.min()), float(ds.omega.max()))
         nl = NonlinearHydro(md, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
-        lref = 0.5 * float(np.ptp(nl._tri_rest[..., 0]))
+        # the reference on the BEM mesh (the surface of the longer prismatic panels is the same)
+        bem = NonlinearHydro(md, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading, prismatic_step_m=None)
+        lref = 0.5 * float(np.ptp(bem._tri_rest[..., 0]))
         X, Z = _run_poses(td, wf, nl, n_pose, dur=600.0)
-        ref = np.array([nl.force_reference(x, z) for x, z in zip(X, Z)])
-        rest = nl.force_reference(np.zeros(6), np.zeros(wf.n, complex))
+        ref = np.array([bem.force_reference(x, z) for x, z in zip(X, Z)])
+        rest = bem.force_reference(np.zeros(6), np.zeros(wf.n, complex))
         models = {"this tree": nl}
         if old is not None:
             models["before"] = old.NonlinearHydro(md, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
@@ -311,8 +313,8 @@ def _accuracy(md, base_dir, n_pose=12):
 
 def _accuracy_lines(acc):
     n = next(iter(next(iter(acc.values())).values()))["poses"]
-    out = [f"nonlinear force against the plain numpy reference (validation seas, {n} poses of a run each): max "
-           "|fast - ref| / |ref|, and RMS error / RMS of the dynamic part F - F(rest) in sway, heave, roll"]
+    out = [f"nonlinear force against the plain numpy reference on the BEM mesh (validation seas, {n} poses of a run "
+           "each): max |fast - ref| / |ref|, and RMS error / RMS of the dynamic part F - F(rest) in sway, heave, roll"]
     for hs, row in acc.items():
         parts = [f"{label} {r['max_of_force_norm']:.1e} (dynamic: sway {r['rms_of_dynamic_rms'][1]:.1e}, heave "
                  f"{r['rms_of_dynamic_rms'][2]:.1e}, roll {r['rms_of_dynamic_rms'][3]:.1e})" for label, r in row.items()]

@@ -344,3 +344,47 @@ def test_profile_stop_and_counts(dual):
     assert np.array_equal(nl.force(x6, z), full)
     with pytest.raises(ValueError, match="stage must be"):
         nl.set_profile_stop(len(PROFILE_STAGES) + 1)
+
+
+def test_prismatic_mesh_is_the_same_surface(dual, wtiv):
+    """Longer panels along x only where the hull is a prism between two stations: the same surface
+    (volume, and the hydrostatic force at poses, to rounding), fewer triangles in beam seas, the BEM
+    mesh in head seas and with prismatic_step_m=None."""
+    from vtwin.hydro.hull import hull_mesh
+
+    for model in (dual, wtiv):
+        v = model.vessel
+        ps = v.hydro.panel_size
+        bem, long_ = hull_mesh(v), hull_mesh(v, prismatic_step=3 * ps)
+        assert len(long_.faces) < 0.85 * len(bem.faces)
+        assert long_.enclosed_volume() == pytest.approx(bem.enclosed_volume(), rel=1e-12)
+        same = hull_mesh(v, prismatic_step=ps)  # a step no longer than the panel: the BEM mesh itself
+        assert np.array_equal(same.vertices, bem.vertices) and np.array_equal(same.faces, bem.faces)
+        calm = dict(omega=np.array([0.5]), amplitude=np.zeros(1, complex))
+        beam = NonlinearHydro(model, heading=math.radians(90), **calm)
+        ref = NonlinearHydro(model, heading=math.radians(90), prismatic_step_m=None, **calm)
+        head = NonlinearHydro(model, heading=math.pi, **calm)
+        assert beam.prismatic_step_m == pytest.approx(3 * ps) and beam.nb_triangles < ref.nb_triangles
+        assert head.nb_triangles == ref.nb_triangles and head.prismatic_step_m == pytest.approx(ps)
+        for x6 in (np.zeros(6), np.array([0.3, -0.2, 0.4, math.radians(8), math.radians(1.5), math.radians(3)])):
+            a = ref.force_reference(x6, np.zeros(1, complex))
+            b = beam.force_reference(x6, np.zeros(1, complex))
+            assert np.allclose(a, b, rtol=0, atol=1e-9 * abs(a[2]) * 100)  # forces, and moments up to 100 m
+
+
+def test_prismatic_mesh_fast_path_against_the_bem_mesh_reference(dual):
+    """Beam seas: the fast path on the longer midbody panels against the reference on the BEM mesh
+    is as accurate as the fast path on the BEM mesh (within 1.5x, or 1e-4 of the norm)."""
+    wf = _sea(dual, math.radians(90))
+    ref = NonlinearHydro(dual, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading, prismatic_step_m=None)
+    fast = NonlinearHydro(dual, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
+    assert fast.nb_triangles < ref.nb_triangles
+    lref = 0.5 * float(np.ptp(ref._tri_rest[..., 0]))
+    rng = np.random.default_rng(17)
+    for _ in range(3):
+        x6 = _random_pose(rng)
+        z = wf.phasors(rng.uniform(0.0, 3600.0))
+        fr = _scaled(ref.force_reference(x6, z), lref)
+        e_bem = np.abs(_scaled(ref.force(x6, z), lref) - fr).max() / np.linalg.norm(fr)
+        e_long = np.abs(_scaled(fast.force(x6, z), lref) - fr).max() / np.linalg.norm(fr)
+        assert e_long <= max(1.5 * e_bem, 1e-4), (x6, e_long, e_bem)

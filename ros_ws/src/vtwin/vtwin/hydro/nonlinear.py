@@ -37,6 +37,13 @@ linear on the triangle, i.e. for the hydrostatic part).
 
 :meth:`NonlinearHydro.force` / :func:`nl_force_kernel` -- the fast path (numba):
 
+0. **Mesh.**  The vessel's hull mesh at its BEM panel size, except along x where the hull is a prism
+   between two offsets stations (the same section at both ends: any spacing along x gives the same
+   surface, tested by its volume): there the panels are ``panel / |cos(beta - hull axis)|`` long, at
+   most PRISMATIC_STEP_MAX panels -- the same number of points per *apparent* wavelength along x
+   as the panel size gives along the waves.  Beam seas: 3x longer midbody panels (the triangle
+   counts are in benchmarks/results/timedomain.txt); head seas: no change.  ``prismatic_step_m=None``
+   keeps the BEM mesh.
 1. **Split at build time.**  DEEP triangles have every vertex at rest below ``-band_depth_m``
    (default ``4 sigma_eta + motion_margin_m``: the trough bound of the sea state plus a motion
    margin of 2 m); BAND triangles are the rest, deck and everything above included.
@@ -92,6 +99,11 @@ linear on the triangle, i.e. for the hydrostatic part).
    the whole hull goes through the band path for that call (exact hydrostatics, grid-based
    dynamic pressure: 2-3x a normal call, 120-200 us, instead of the reference's ~0.4 s) and
    ``fallback_count`` grows.
+
+Compilation: the kernel and its helpers allocate nothing and are compiled without numba's runtime
+(``_nrt=False``), as are the RK4 step functions that call them: with it, every call increments and
+decrements the reference counts of its 20-65 array arguments, which cost more than the arithmetic
+(an RK4 derivative took 10x longer with it).
 
 Accuracy against the reference (``tests/test_nonlinear.py``: random poses, 200-component JONSWAP,
 Hs 4.5 m, deep and finite depth, wells): every component within 0.5 % of the norm, seen <= 7e-4

@@ -33,6 +33,7 @@ from vtwin.hydro.waves import WaveField
 # 000_023dd304f0fff64a.txt
 DD_TP_S, DD_GAMMA, DD_HEADING_DEG = 8.5, 3.3, 90.0  # Figs. 5-13: JONSWAP Tp 8.5 s, gamma 3.3, beam seas
 DD_HS_FIG10 = (1.5, 3.0, 4.5)  # sea states of Figs. 8-10 (1.5 and 4.5 m named in Figs. 11-13)
+DD_FIG10_SEEDS = (10, 11, 12)  # the first draws the figure; the table gives the median and range
 DD_FIG10_ADDED = 0.0018  # "the amount of added damping in Fig. 8-10 is 0.18 %" of critical
 DD_FIG12_ADDED = 0.018  # extremes of the time-domain runs: 1.8 % (Fig. 11-13 text)
 # 001_d0cec220d5bc6832.txt, Table 7 (CFD, full scale)
@@ -82,9 +83,12 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     ax.plot(rao_lin.omega, np.degrees(np.abs(rao_lin.xi[0, :, 3])), "k--", label="linear, frequency domain")
     skip = 200.0
     table = []
-    for hs in DD_HS_FIG10:
-        wf = WaveField.from_spectrum(lambda w, h=hs: jonswap(w, h, DD_TP_S, DD_GAMMA), beta, seed=10,
+
+    def one_run(hs, seed, scale=1.0):
+        wf = WaveField.from_spectrum(lambda w, h=hs: jonswap(w, h, DD_TP_S, DD_GAMMA), beta, seed=seed,
                                      omega_min=lo, omega_max=hi, n_components=200)
+        if scale != 1.0:
+            wf = replace(wf, amplitude=wf.amplitude * scale)
         r = tw10.simulate(wf, SimulationOptions(duration_s=duration_s, dt_s=0.1, nonlinear=True, ramp_s=60))
         sel = r.t > skip
         dt = float(r.t[1] - r.t[0])
@@ -92,17 +96,34 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
         _, s_eta = _spectrum(r.wave_elevation()[sel], dt)
         ok = (om >= band[0]) & (om <= band[1])
         H = np.degrees(np.sqrt(s_roll[ok] / np.maximum(s_eta[ok], 1e-12)))
-        ax.plot(om[ok], H, label=f"nonlinear time domain, Hs {hs:g} m")
         pick = {f"{w:g}": float(np.interp(w, om[ok], H)) for w in (0.5, 0.75, 1.0)}
         lf = om < 0.45  # below the wave band: the roll resonance (0.34 rad/s) driven at difference frequencies
         wb = (om >= 0.45) & (om <= 2.0)
         dwo = om[1] - om[0]
-        sig_lf = float(np.degrees(math.sqrt(np.sum(s_roll[lf]) * dwo)))
-        sig_wb = float(np.degrees(math.sqrt(np.sum(s_roll[wb]) * dwo)))
-        res["fig10"][f"{hs:g}"] = {"rao_deg_m": pick, "real_time_factor": r.info["real_time_factor"],
-                                   "roll_sigma_wave_band_deg": sig_wb, "roll_sigma_below_band_deg": sig_lf,
-                                   "fallbacks": r.info.get("nonlinear_fallbacks")}
-        table.append((hs, pick, sig_wb, sig_lf))
+        return (om[ok], H, pick, float(np.degrees(math.sqrt(np.sum(s_roll[wb]) * dwo))),
+                float(np.degrees(math.sqrt(np.sum(s_roll[lf]) * dwo))), r.info)
+
+    for hs in DD_HS_FIG10:
+        runs = {seed: one_run(hs, seed) for seed in DD_FIG10_SEEDS}
+        # the same sea with its amplitudes changed by 1e-10: how far one run's numbers are from a converged value
+        nudged = one_run(hs, DD_FIG10_SEEDS[0], 1.0 + 1e-10)
+        om_k, H, pick, sig_wb, sig_lf, info = runs[DD_FIG10_SEEDS[0]]
+        ax.plot(om_k, H, label=f"nonlinear time domain, Hs {hs:g} m (seed {DD_FIG10_SEEDS[0]})")
+        keys = list(pick)
+        per_seed = {f"{sd}": {"rao_deg_m": r[2], "roll_sigma_wave_band_deg": r[3], "roll_sigma_below_band_deg": r[4],
+                              "fallbacks": r[5].get("nonlinear_fallbacks")} for sd, r in runs.items()}
+        med = {k: float(np.median([r[2][k] for r in runs.values()])) for k in keys}
+        rng = {k: (float(min(r[2][k] for r in runs.values())), float(max(r[2][k] for r in runs.values())))
+               for k in keys}
+        swb = [r[3] for r in runs.values()]
+        slf = [r[4] for r in runs.values()]
+        res["fig10"][f"{hs:g}"] = {"rao_deg_m": med, "rao_deg_m_range": rng, "seeds": per_seed,
+                                   "roll_sigma_wave_band_deg": float(np.median(swb)),
+                                   "roll_sigma_below_band_deg": float(np.median(slf)),
+                                   "nudged_1e-10": {"rao_deg_m": nudged[2], "roll_sigma_wave_band_deg": nudged[3]},
+                                   "real_time_factor": info["real_time_factor"]}
+        table.append((hs, med, rng, (float(np.median(swb)), min(swb), max(swb)),
+                      (float(np.median(slf)), min(slf), max(slf)), pick, nudged[2]))
     ax.set_yscale("log")
     ax.set(xlabel="omega (rad/s)", ylabel="roll RAO sqrt(S_roll / S_wave) (deg/m)",
            title="dual_draft, beam seas, JONSWAP Tp 8.5 s (cf. 000_... Fig. 10)")
@@ -117,20 +138,33 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     L = ["## Dual Draft: roll grows with sea state (000_... Figs. 10, 12, 13)", "",
          f"Nonlinear hydrostatics + Froude-Krylov on the instantaneous wetted surface, JONSWAP Tp "
          f"{DD_TP_S} s, gamma {DD_GAMMA}, beam seas, {duration_s / 3600:g} h per sea state at dt 0.1 s, "
-         f"200 jittered components (seed 10), {DD_FIG10_ADDED * 100:.2f} % added roll damping as in Figs. 8-10. "
-         "RAO = sqrt(S_roll / S_wave) (the paper's Eq. 8) from Welch spectra.", "",
+         f"200 jittered components, seeds {', '.join(str(sd) for sd in DD_FIG10_SEEDS)}, "
+         f"{DD_FIG10_ADDED * 100:.2f} % added roll damping as in Figs. 8-10. RAO = sqrt(S_roll / S_wave) (the "
+         "paper's Eq. 8) from Welch spectra: the median over the seeds, their range in brackets.", "",
          "| Hs (m) | RAO at 0.5 rad/s (deg/m) | at 0.75 | at 1.0 | roll sigma, wave band 0.45-2 rad/s (deg) | roll sigma below 0.45 rad/s (deg) |",
          "|---|---|---|---|---|---|"]
     L.append(f"| linear (FD) | {lin_pick['0.5']:.3f} | {lin_pick['0.75']:.3f} | {lin_pick['1']:.3f} | | |")
-    for hs, p, swb, slf in table:
-        L.append(f"| {hs:g} | {p['0.5']:.3f} | {p['0.75']:.3f} | {p['1']:.3f} | {swb:.3f} | {slf:.3f} |")
+
+    def cell(v, lo_hi):
+        return f"{v:.3f} [{lo_hi[0]:.3f}-{lo_hi[1]:.3f}]"
+
+    for hs, med, rng, swb, slf, _, _ in table:
+        L.append(f"| {hs:g} | {cell(med['0.5'], rng['0.5'])} | {cell(med['0.75'], rng['0.75'])} | "
+                 f"{cell(med['1'], rng['1'])} | {cell(swb[0], swb[1:])} | {cell(slf[0], slf[1:])} |")
+    s0 = DD_FIG10_SEEDS[0]
+    nudge = "; ".join(f"Hs {hs:g} m: {one['0.5']:.2f} and {nud['0.5']:.2f} at 0.5 rad/s, {one['1']:.3f} and "
+                      f"{nud['1']:.3f} at 1.0" for hs, _, _, _, _, one, nud in table)
+    L += ["", f"Sensitivity: seed {s0} again with its wave amplitudes changed by 1e-10 gives ({nudge}). Where the "
+          "two differ as much as the seeds do, the lightly damped roll resonance makes the run chaotic: any change "
+          "of the forcing at the level of rounding (a faster kernel, another machine) moves one run's number across "
+          "the seeds' range, and only the spread over seeds is a result."]
     fixed = _fixed_body_remainder(base, ds, beta, lo, hi)
     w_roll = natural_frequency(base, ds, 3)
     res["fig10"]["fixed_body_remainder_rms_over_linear_excitation"] = fixed
     g = {k: table[-1][1][k] / table[0][1][k] for k in table[0][1]}
-    res["fig10"]["sigma_below_band_over_wave_band_4.5"] = table[-1][3] / table[-1][2]
+    res["fig10"]["sigma_below_band_over_wave_band_4.5"] = table[-1][4][0] / table[-1][3][0]
     res["fig10"]["growth_4.5_over_1.5"] = g
-    L += ["", f"RAO at Hs 4.5 m over Hs 1.5 m: {g['0.5']:.2f} at 0.5 rad/s, {g['0.75']:.2f} at 0.75, "
+    L += ["", f"RAO at Hs 4.5 m over Hs 1.5 m (medians): {g['0.5']:.2f} at 0.5 rad/s, {g['0.75']:.2f} at 0.75, "
           f"{g['1']:.2f} at 1.0 rad/s. The paper's Fig. 10 shows the model-test RAOs growing with Hs; "
           "the figure is not digitised here, so the comparison is of the trend only.", "",
           "Where the twin departs from the paper: the nonlinear Froude-Krylov force has difference-frequency "
