@@ -215,25 +215,25 @@ def _profile(md):
         float(ds.omega.min()), float(ds.omega.max()))
     nl = N.NonlinearHydro(md, omega=wf.omega, amplitude=wf.amplitude, heading=wf.heading)
     X, Z = _run_poses(td, wf, nl, 2000)
-    Zr, Zi = np.ascontiguousarray(Z.real), np.ascontiguousarray(Z.imag)
+    Z = np.ascontiguousarray(Z, dtype=complex)
 
     @njit(_nrt=False)  # as the time-domain loop calls it (no reference counting of the kernel's arrays)
-    def drive(X, Zr, Zi, out, counters, args):
+    def drive(X, Z, out, counters, args):
         for k in range(X.shape[0]):
-            N.nl_force_kernel(X[k], Zr[k] + 1j * Zi[k], out, counters, *args)
+            N.nl_force_kernel(X[k], Z[k], out, counters, *args)
 
     out = np.empty(6)
     cum = []
     for stage in list(range(1, len(N.PROFILE_STAGES) + 1)) + [0]:
         nl.set_profile_stop(stage)
         cnt = np.zeros(4, np.int64)
-        drive(X[:2], Zr[:2], Zi[:2], out, cnt, nl.kernel_args)
+        drive(X[:2], Z[:2], out, cnt, nl.kernel_args)
         best = math.inf
         for _ in range(3):
             cnt[:] = 0
             nl.profile_counts[:] = 0
             t0 = time.perf_counter()
-            drive(X, Zr, Zi, out, cnt, nl.kernel_args)
+            drive(X, Z, out, cnt, nl.kernel_args)
             best = min(best, time.perf_counter() - t0)
         cum.append(best / len(X) * 1e6)
         if stage == 0:
