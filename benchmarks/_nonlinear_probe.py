@@ -11,7 +11,8 @@ extracted from git and the working tree on the same machine in the same benchmar
 * ``live``: the simulator node's core (``vtwin.dynamics.live.LiveTwin``, nonlinear, 20 Hz output), unpaced
   for 600 s of simulated time.
 
-Prints one JSON line: {"command": [rtf...], "replay": rtf, "live": rtf}.  Usage:
+The command is also run at 180 and 135 deg (3 runs each).  Prints one JSON line: {"command": [rtf...],
+"command_head_seas": [...], "command_quartering_seas": [...], "replay": rtf, "live": rtf}.  Usage:
 python _nonlinear_probe.py N_COMMAND_RUNS
 """
 
@@ -27,13 +28,13 @@ import time
 import numpy as np
 
 
-def command_rtf() -> float:
+def command_rtf(heading_deg: float = 90.0) -> float:
     from vtwin.cli import main
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        main(["simulate", "dual_draft", "--hs-m", "4.5", "--tp-s", "8.5", "--gamma", "3.3", "--heading-deg", "90",
-              "--duration-s", "3600", "--dt-s", "0.1", "--seed", "1", "--nonlinear", "--json"])
+        main(["simulate", "dual_draft", "--hs-m", "4.5", "--tp-s", "8.5", "--gamma", "3.3", "--heading-deg",
+              f"{heading_deg:g}", "--duration-s", "3600", "--dt-s", "0.1", "--seed", "1", "--nonlinear", "--json"])
     return float(json.loads(buf.getvalue())["real_time_factor"])
 
 
@@ -80,6 +81,9 @@ if __name__ == "__main__":
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 5
     command_rtf()  # warm-up: numba compilation or cache load, database and radiation-fit caches
     out = {"command": [command_rtf() for _ in range(n)]}
+    # the same command in head and quartering seas (the prismatic panels do not apply in head seas)
+    out["command_head_seas"] = [command_rtf(180.0) for _ in range(3)]
+    out["command_quartering_seas"] = [command_rtf(135.0) for _ in range(3)]
     replay_rtf()
     out["replay"] = replay_rtf()
     out["live"] = live_rtf()

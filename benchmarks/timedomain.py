@@ -10,9 +10,10 @@ A 3-hour full-scale JONSWAP sea, 6 DOF, dt = 0.1 s (108,000 steps):
   5. issue 17: the nonlinear step's profile (stages of the kernel timed on the poses of a run, counts
      per call), its accuracy against the plain numpy reference at the validation page's sea states
      (beside the same figures for the kernel before the change, loaded from git), and the real-time
-     factors of the command, a diagnose-style replay and the live simulator core, median of 5, for
-     this tree and for the tree before the change (``--baseline-rev``, extracted with ``git archive``)
-     in the same run (benchmarks/_nonlinear_probe.py in a subprocess per tree).
+     factors of the command (median of 5; at 180 and 135 deg median of 3), a diagnose-style replay
+     and the live simulator core, for this tree and for the tree before the change
+     (``--baseline-rev``, extracted with ``git archive``) in the same run
+     (benchmarks/_nonlinear_probe.py in a subprocess per tree).
 Numba compilation is excluded (a warm-up run first).  Writes benchmarks/results/timedomain.json
 and .txt.  Usage: python benchmarks/timedomain.py [--quick] [--baseline-rev REV | --no-baseline]
 """
@@ -331,7 +332,8 @@ def _probe(tree, runs):
     r = subprocess.run([sys.executable, str(Path(__file__).with_name("_nonlinear_probe.py")), str(runs)], env=env,
                        capture_output=True, text=True, check=True)
     d = json.loads(r.stdout.strip().splitlines()[-1])
-    d["command_median"] = statistics.median(d["command"])
+    for k in ("command", "command_head_seas", "command_quartering_seas"):
+        d[f"{k}_median"] = statistics.median(d[k])
     return d
 
 
@@ -340,11 +342,14 @@ def _rtf_lines(rtf):
     for label, d in rtf.items():
         out.append(f"  {label:20s} command {d['command_median']:,.0f} (runs: "
                    + ", ".join(f"{x:,.0f}" for x in d["command"]) + f"); diagnose-style replay {d['replay']:,.0f}; "
-                   f"live simulator core {d['live']:,.0f}")
+                   f"live simulator core {d['live']:,.0f}; the command in head seas {d['command_head_seas_median']:,.0f}, "
+                   f"at 135 deg {d['command_quartering_seas_median']:,.0f} (median of 3)")
     if len(rtf) == 2:
         (lb, b), (ln, n) = rtf.items()
         out.append(f"  ratio this tree / before: command {n['command_median'] / b['command_median']:.2f}x, replay "
-                   f"{n['replay'] / b['replay']:.2f}x, live {n['live'] / b['live']:.2f}x")
+                   f"{n['replay'] / b['replay']:.2f}x, live {n['live'] / b['live']:.2f}x, head seas "
+                   f"{n['command_head_seas_median'] / b['command_head_seas_median']:.2f}x, 135 deg "
+                   f"{n['command_quartering_seas_median'] / b['command_quartering_seas_median']:.2f}x")
     return out
 
 

@@ -298,7 +298,7 @@ def _csr(M):
 def _sparse_state_space(Ar, Br, Cr):
     """(nr, Ar, Br and Cr^T as compressed rows, DS) for the kernels: a block-diagonal Ar costs 2 nr
     multiplications per stage instead of nr^2.  DS (15, nr): where Ar is tridiagonal (the fit's 2x2
-    blocks always are), its three diagonals (rows 0-2: Ar[k, k-1], Ar[k, k], Ar[k, k+1]), Br^T (rows
+    blocks are), its three diagonals (rows 0-2: Ar[k, k-1], Ar[k, k], Ar[k, k+1]), Br^T (rows
     3-8) and Cr (rows 9-14) as dense rows, which the derivative reads in vectorised loops; (0, 0)
     otherwise (the compressed rows are used)."""
     nr = int(Ar.shape[0])
@@ -327,7 +327,7 @@ def _deriv(y, f, frac, nf6, Minv, K, Bl, B2, nr, Ap, Ai, Av, Bp, Bi, Bv, Cp, Ci,
     well heads); ``frac`` the stage offset in half steps (0, 1, 2) for the convolution; ``force`` (6,)
     work array."""
     nw = wJ.shape[0]
-    # (no slices of y: a view costs reference counting on every call)
+    # (y indexed directly, no views of it)
     for i in range(6):
         force[i] = f[i] + Rnl[i] + Rs[i] * (0.5 * frac * dt) - Bl[i] * y[6 + i] - B2[0, i] * y[6 + i] * abs(y[6 + i])
         ex = abs(y[i]) - B2[1, i]

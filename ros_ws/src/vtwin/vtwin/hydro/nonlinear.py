@@ -56,8 +56,8 @@ linear on the triangle, i.e. for the hydrostatic part).
    (step 5).  Linear interpolation: error ``<= sum_i |z_i| (k_i h)^2 / 8`` (3.4 % of the
    *shortest* component's amplitude; a few mm, ~2e-3 sigma_eta RMS, in a JONSWAP sea whose short
    components are small -- tested).  Only the grid points the hull spans at the pose are computed
-   (its rest bounding box rotated; in beam seas about 40 of 69 on dual_draft), the whole grid when a
-   point can leave it or for :meth:`NonlinearHydro.field_fast`; the force is the same (tested).
+   (its rest bounding box rotated: in beam seas the beam, not the grid's margins), the whole grid
+   when a point can leave it or for :meth:`NonlinearHydro.field_fast`; the force is the same (tested).
 3. **Depth modes instead of a z-grid.**  ``f_i(z) - 1`` on ``[z_bot, 0]`` is approximated by
    ``sum_l c_il phi_l(z)``, ``phi_l`` the leading right singular vectors of ``|A_i| (f_i(z_j) - 1)``
    (amplitude weighted: optimal in the RMS pressure error for this sea), the smallest rank ``L``
@@ -97,8 +97,8 @@ linear on the triangle, i.e. for the hydrostatic part).
    margin`` first, cheap; else against its local elevation; ``margin`` = the grid's error bound).
    If it could be dry, or the rotation remainder exceeds ``ROTATION_TOL`` = 1e-3 of ``rho g V``,
    the whole hull goes through the band path for that call (exact hydrostatics, grid-based
-   dynamic pressure: 2-3x a normal call, 120-200 us, instead of the reference's ~0.4 s) and
-   ``fallback_count`` grows.
+   dynamic pressure; the extra cost is the DEEP-only vertices' pressures, against the reference's
+   ~0.4 s) and ``fallback_count`` grows.
 
 Compilation: the kernel and its helpers allocate nothing and are compiled without numba's runtime
 (``_nrt=False``), as are the RK4 step functions that call them: with it, every call increments and
@@ -139,7 +139,8 @@ Z_TABLE_STEP_M = 0.05
 GRID_POINTS_PER_WAVELENGTH = 12
 KERNEL_ARG_NAMES = ("fp", "ip", "comp", "C", "S", "cm", "ztab", "VT", "VX", "VY", "VZ", "Wb", "Wa", "T", "NA",
                     "vt_start", "vt_adj", "DXYZ", "dvert", "deep_hs", "K", "fam", "Q", "Y", "a32", "b32", "Qt", "zp",
-                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS", "BS", "BB", "PC", "ADJ6", "HIGH", "DH", "KV", "CT", "ST")
+                    "vw", "st", "cand", "plist", "o42", "R", "ZZ", "MI", "FR", "JI", "FZ", "PW", "CF", "FS", "BS", "BB",
+                    "PC", "ADJ6", "HIGH", "DH", "KV", "CT", "ST")
 """Names of :attr:`NonlinearHydro.kernel_args`, in order (see :func:`nl_force_kernel`)."""
 
 # int parameter slots of the kernel (ip array)
@@ -1099,14 +1100,16 @@ class NonlinearHydro:
         self.kernel_args = (
             fp, ip, comp, np.cos(ks).astype(f32), np.sin(ks).astype(f32), np.ascontiguousarray(cmat, f32), ztab,
             np.ascontiguousarray(rel.T), rel[:, 0].copy(), rel[:, 1].copy(), rel[:, 2].copy(),
-            np.ascontiguousarray(W[:nbv, :6].T), np.ascontiguousarray(W[:, 6:].T), Tn.astype(np.int32), np.ascontiguousarray(NAt), vt_start, vt_adj,
+            np.ascontiguousarray(W[:nbv, :6].T), np.ascontiguousarray(W[:, 6:].T), Tn.astype(np.int32),
+            np.ascontiguousarray(NAt), vt_start, vt_adj,
             DXYZ, dvert, deep_hs, K, fam,
             np.zeros((Lr + 1, n_s), f32), np.zeros((4, n_s), f32), np.zeros(n_c, f32), np.zeros(n_c, f32),
             np.zeros((n_s, 2 * (Lr + 1))), np.zeros((2, n_c)), np.zeros((2, nv)), np.zeros(nv, np.int8),
             np.zeros(nv, np.int32), np.zeros(nt, np.int32), np.zeros(48), np.zeros((3, 3)),
             np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv), np.zeros(nv, np.int64), np.zeros(nv),
             np.zeros(nv), np.zeros(nv, np.int64), np.zeros(6), BS, BB, np.zeros(2, np.int64), ADJ6, HIGH, DH,
-            self.k.copy(), np.ascontiguousarray(np.cos(ks).T.astype(f32)), np.ascontiguousarray(np.sin(ks).T.astype(f32)))
+            self.k.copy(), np.ascontiguousarray(np.cos(ks).T.astype(f32)),
+            np.ascontiguousarray(np.sin(ks).T.astype(f32)))
         """Arguments of :func:`nl_force_kernel` after ``(x6, z, out, counters)`` (names: KERNEL_ARG_NAMES)."""
         assert len(self.kernel_args) == len(KERNEL_ARG_NAMES)
 

@@ -275,7 +275,7 @@ def _rotated_series(coef, omega, t_start, dt, n_t):
     The phasors are exact at every ANCHOR_EVERY-th sample (numpy exp) and rotated in between (a
     complex product per component and sample, compiled): the rounding grows by ~1e-16 per rotation,
     ~1e-14 of the amplitude before the next anchor, against ~n_components exp calls per sample for
-    the direct sum (6x faster at 200 components and 12 channels, benchmarks/timedomain.py).
+    the direct sum (several times faster at 200 components and 12 channels).
     """
     n_a = (n_t + ANCHOR_EVERY - 1) // ANCHOR_EVERY
     ta = t_start + dt * ANCHOR_EVERY * np.arange(n_a)

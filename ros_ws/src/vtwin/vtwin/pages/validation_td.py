@@ -231,6 +231,15 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
         res["fig12_13"][f"{hs:g}"] = out
+        # the nonlinear run again with the amplitudes changed by 1e-10 (the sensitivity of the section above)
+        rn = tw12.simulate(replace(wf, amplitude=wf.amplitude * (1.0 + 1e-10)),
+                           SimulationOptions(duration_s=duration_s, dt_s=0.1, nonlinear=True, ramp_s=60))
+        xn = np.degrees(rn.x[rn.t > skip, 3])
+        an = count_amplitudes(rn.t[rn.t > skip], xn)
+        sn = float(np.std(xn))
+        res["fig12_13"][f"{hs:g}"]["nonlinear_nudged_1e-10"] = {
+            "sigma_deg": sn, "p_gt_2sigma": float(np.mean(an > 2 * sn)), "p_gt_3sigma": float(np.mean(an > 3 * sn)),
+            "max_deg": float(an.max())}
     fig.tight_layout()
     fig.savefig(figs / "td_dual_draft_roll_exceedance.png", dpi=120)
     plt.close(fig)
@@ -240,6 +249,13 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
           "both sea states, because of the resonant roll below the wave band (previous section); its "
           "wave-frequency roll alone (the 'wave band only' rows: the same record band-passed to 0.45-2 rad/s) "
           "is the part to compare with the paper's finding.", "",
+          "Sensitivity (as in the previous section): the nonlinear runs again with the wave amplitudes changed by "
+          "1e-10 give " + "; ".join(
+              f"Hs {h} m: sigma {res['fig12_13'][h]['nonlinear_nudged_1e-10']['sigma_deg']:.3f} deg, P(a > 2 sigma) "
+              f"{res['fig12_13'][h]['nonlinear_nudged_1e-10']['p_gt_2sigma']:.4f}, P(a > 3 sigma) "
+              f"{res['fig12_13'][h]['nonlinear_nudged_1e-10']['p_gt_3sigma']:.5f}, max "
+              f"{res['fig12_13'][h]['nonlinear_nudged_1e-10']['max_deg']:.2f} deg" for h in ("4.5", "1.5"))
+          + ": where they differ from the rows above, one seed's figures are not converged.", "",
           "![exceedance](validation/td_dual_draft_roll_exceedance.png)", ""]
     # ---- decays at growing heel: the knuckle makes the period amplitude-dependent
     tw = TimeDomainTwin(base, ds)
