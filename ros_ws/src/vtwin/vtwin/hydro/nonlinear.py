@@ -134,7 +134,7 @@ except ImportError:  # pragma: no cover - numba is a hard dependency of the fast
 
 _FM = {"nsz", "arcp", "contract", "reassoc"}  # no nnan/ninf: the kernel relies on comparisons with inf
 BASIS_TOL = 2e-3  # relative RMS error of the depth modes (see module docstring, step 3)
-BASIS_MAX_RANK = 6  # the vertex loop is unrolled for up to 6 modes
+BASIS_MAX_RANK = 6  # at most this many depth modes (each costs a term per vertex; 3 are written out)
 Z_TABLE_STEP_M = 0.05
 GRID_POINTS_PER_WAVELENGTH = 12
 KERNEL_ARG_NAMES = ("fp", "ip", "comp", "C", "S", "cm", "ztab", "VT", "VX", "VY", "VZ", "Wb", "Wa", "T", "NA",
@@ -307,6 +307,28 @@ def _vertex_prepass(VX, VY, VZ, lo, hi, Gz, a0, a1, a2, b0, b1, b2, s0, inv_h, z
     return n_below
 
 
+@njit(cache=True, fastmath=_FM, inline="always")
+def _modes(eta, L, Qt, m, fr, ztab, j, fz):
+    """p_d / (rho g) at a point from its s-cell (m, fr) and z-cell (j, fz): eta + sum_l phi_l(z) Q_l(s)."""
+    pd = eta
+    for l in range(L):
+        pd += (ztab[j, 2 * l] + fz * ztab[j, 2 * l + 1]) * (Qt[m, 2 * l + 2] + fr * Qt[m, 2 * l + 3])
+    return pd
+
+
+@njit(cache=True, fastmath=_FM, inline="always")
+def _store_vertex(v, zz, eta, p, vw, st, PW, CF, DXYZ, cx, cy, cz, margin):
+    """A computed vertex's d = z - eta, pressure and state (0 wet, 3 dry), its wet pressure PW and CF = 1
+    for a wet vertex that can have a dry neighbour (``d > -c . |r_u - r_v|``)."""
+    d = zz - eta
+    vw[0, v] = d
+    vw[1, v] = p
+    wet = d <= 0.0
+    st[v] = 0 if wet else 3
+    PW[v] = p if wet else 0.0
+    CF[v] = wet & (d > -(cx * DXYZ[0, v] + cy * DXYZ[1, v] + cz * DXYZ[2, v] + margin))
+
+
 @njit(cache=True, fastmath=_FM, _nrt=False)
 def _vertex_pressures(lo, hi, L, rho_g, ZZ, MI, FR, JI, FZ, Qt, ztab, vw, st, PW, CF, DXYZ, cx, cy, cz, margin):
     """Inside the tables: elevation, pressure and state of vertices lo..hi-1 (from the prepass's cells).
@@ -328,17 +350,8 @@ def _vertex_pressures(lo, hi, L, rho_g, ZZ, MI, FR, JI, FZ, Qt, ztab, vw, st, PW
                   + (ztab[j, 2] + fz * ztab[j, 3]) * (Qt[m, 4] + fr * Qt[m, 5])
                   + (ztab[j, 4] + fz * ztab[j, 5]) * (Qt[m, 6] + fr * Qt[m, 7]))
         else:
-            pd = eta
-            for l in range(L):
-                pd += (ztab[j, 2 * l] + fz * ztab[j, 2 * l + 1]) * (Qt[m, 2 * l + 2] + fr * Qt[m, 2 * l + 3])
-        p = rho_g * (pd - zz)
-        d = zz - eta
-        vw[0, v] = d
-        vw[1, v] = p
-        wet = d <= 0.0
-        st[v] = 0 if wet else 3
-        PW[v] = p if wet else 0.0
-        CF[v] = wet & (d > -(cx * DXYZ[0, v] + cy * DXYZ[1, v] + cz * DXYZ[2, v] + margin))
+            pd = _modes(eta, L, Qt, m, fr, ztab, j, fz)
+        _store_vertex(v, zz, eta, rho_g * (pd - zz), vw, st, PW, CF, DXYZ, cx, cy, cz, margin)
 
 
 @njit(cache=True, fastmath=_FM, _nrt=False)
@@ -578,64 +591,34 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
                                        n_zt, ZZ, MI, FR, JI, FZ)
             _vertex_pressures(lo, v_cut, L, rho_g, ZZ, MI, FR, JI, FZ, Qt, ztab, vw, st, PW, CF, DXYZ, cx, cy,
                               cz, margin)
-            for k in range(6):
-                FS[k] = 0.0
-            _weighted_sums(lo, v_cut, PW, W, FS)
-            F0 += FS[0]
-            F1 += FS[1]
-            F2 += FS[2]
-            F3 += FS[3]
-            F4 += FS[4]
-            F5 += FS[5]
-            n_cand = _compress(lo, v_cut, CF, cand, n_cand)
-            continue
-        for v in range(lo, v_cut):  # some hull point can leave the s-grid (rare): exact sums where needed
-            zz = Gz + a0 * VX[v] + a1 * VY[v] + a2 * VZ[v]
-            s = b0 * VX[v] + b1 * VY[v] + b2 * VZ[v]
-            if s < s0 or s >= s_hi:  # beyond the grid, exact sums
-                eta, p = _exact_point(zz, s, zp, comp, depth, rho_g)
-                n_exact_s += 1
-                m = -1
-            else:
-                u = (s - s0) * inv_h
-                m = int(u)
-                fr = u - m
-                eta = Qt[m, 0] + fr * Qt[m, 1]
-                uz = (min(zz, 0.0) - z_bot) * inv_dz
-                n_below += uz < 0.0
-                uz = max(uz, 0.0)
-                j = min(int(uz), n_zt - 2)
-                fz = uz - j
-            if m >= 0:
-                pd = eta
-                if L > 0:
-                    pd += (ztab[j, 0] + fz * ztab[j, 1]) * (Qt[m, 2] + fr * Qt[m, 3])
-                    if L > 1:
-                        pd += (ztab[j, 2] + fz * ztab[j, 3]) * (Qt[m, 4] + fr * Qt[m, 5])
-                        if L > 2:
-                            pd += (ztab[j, 4] + fz * ztab[j, 5]) * (Qt[m, 6] + fr * Qt[m, 7])
-                            if L > 3:
-                                pd += (ztab[j, 6] + fz * ztab[j, 7]) * (Qt[m, 8] + fr * Qt[m, 9])
-                                if L > 4:
-                                    pd += (ztab[j, 8] + fz * ztab[j, 9]) * (Qt[m, 10] + fr * Qt[m, 11])
-                                    if L > 5:
-                                        pd += (ztab[j, 10] + fz * ztab[j, 11]) * (Qt[m, 12] + fr * Qt[m, 13])
-                p = rho_g * (pd - zz)
-            d = zz - eta
-            vw[0, v] = d
-            vw[1, v] = p
-            wet = d <= 0.0
-            st[v] = 0 if wet else 3
-            pw = p if wet else 0.0
-            F0 += pw * W[0, v]
-            F1 += pw * W[1, v]
-            F2 += pw * W[2, v]
-            F3 += pw * W[3, v]
-            F4 += pw * W[4, v]
-            F5 += pw * W[5, v]
-            # a wet vertex of a waterline triangle has a dry neighbour: d > -c . |r_u - r_v|
-            cand[n_cand] = v
-            n_cand += wet & (d > -(cx * DXYZ[0, v] + cy * DXYZ[1, v] + cz * DXYZ[2, v] + margin))
+        else:
+            for v in range(lo, v_cut):  # some hull point can leave the s-grid (rare): exact sums where needed
+                zz = Gz + a0 * VX[v] + a1 * VY[v] + a2 * VZ[v]
+                s = b0 * VX[v] + b1 * VY[v] + b2 * VZ[v]
+                if s < s0 or s >= s_hi:  # beyond the grid, exact sums
+                    eta, p = _exact_point(zz, s, zp, comp, depth, rho_g)
+                    n_exact_s += 1
+                else:
+                    u = (s - s0) * inv_h
+                    m = int(u)
+                    fr = u - m
+                    eta = Qt[m, 0] + fr * Qt[m, 1]
+                    uz = (min(zz, 0.0) - z_bot) * inv_dz
+                    n_below += uz < 0.0
+                    uz = max(uz, 0.0)
+                    j = min(int(uz), n_zt - 2)
+                    p = rho_g * (_modes(eta, L, Qt, m, fr, ztab, j, uz - j) - zz)
+                _store_vertex(v, zz, eta, p, vw, st, PW, CF, DXYZ, cx, cy, cz, margin)
+        for k in range(6):
+            FS[k] = 0.0
+        _weighted_sums(lo, v_cut, PW, W, FS)
+        F0 += FS[0]
+        F1 += FS[1]
+        F2 += FS[2]
+        F3 += FS[3]
+        F4 += FS[4]
+        F5 += FS[5]
+        n_cand = _compress(lo, v_cut, CF, cand, n_cand)
     if ip[_IP_STOP] == 3:  # profiling only (set_profile_stop)
         return
     if n_below > 0:  # below the depth table: exact pressure (the state, from the grid elevation, is kept)
@@ -709,9 +692,7 @@ def nl_force_kernel(x6, z, out, counters, fp, ip, comp, C, S, cm, ztab, VT, VX, 
                 pd = eta
                 if uz >= 0.0:  # a dry vertex lies above the local surface, so inside the table
                     j = min(int(uz), n_zt - 2)
-                    fz = uz - j
-                    for l in range(L):
-                        pd += (ztab[j, 2 * l] + fz * ztab[j, 2 * l + 1]) * (Qt[m, 2 * l + 2] + fr * Qt[m, 2 * l + 3])
+                    pd = _modes(eta, L, Qt, m, fr, ztab, j, uz - j)
                 vw[1, v] = rho_g * (pd - zz)
                 st[v] = 3
         i0 = T[t, 0]
