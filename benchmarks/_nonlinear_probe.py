@@ -5,9 +5,9 @@ extracted from git and the working tree on the same machine in the same benchmar
 
 * ``command``: ``vtwin simulate dual_draft --hs-m 4.5 --tp-s 8.5 --gamma 3.3 --heading-deg 90
   --duration-s 3600 --dt-s 0.1 --seed 1 --nonlinear --json`` (the CLI's own main, its own timing);
-* ``replay``: a diagnose-style replay (``nonlinear_restoring``'s mesh hypothesis): the waves rebuilt from a
-  20-min probe record at 20 Hz (``WaveField.from_record``: the record's own FFT grid, ~240 components in
-  the database band), 300 s warm-up, nonlinear, dt 0.1 s (``vtwin.diagnosis.locate`` does the same);
+* ``replay``: ``vtwin.diagnosis.locate.replay_twin`` with ``nonlinear: true`` (``nonlinear_restoring``'s mesh
+  hypothesis) on a 20-min probe record at 20 Hz: the waves rebuilt from the record's own FFT grid, its
+  warm-up, nonlinear, dt 0.1 s -- the call diagnose makes per trial and hypothesis;
 * ``live``: the simulator node's core (``vtwin.dynamics.live.LiveTwin``, nonlinear, 20 Hz output), unpaced
   for 600 s of simulated time.
 
@@ -39,8 +39,13 @@ def command_rtf(heading_deg: float = 90.0) -> float:
 
 
 def replay_rtf() -> float:
+    """``vtwin.diagnosis.locate.replay_twin`` -- what diagnose runs per trial and hypothesis -- on a 20-min
+    beam-sea trial at 20 Hz whose probe record comes from another seed's sea, with ``nonlinear: true``
+    (the mesh hypothesis of ``nonlinear_restoring``); real-time factor = simulated time (warm-up
+    included) over the call's wall time (wave reconstruction and nonlinear model build included)."""
     from vtwin.hydro.model import build_model, load_database
-    from vtwin.dynamics.timedomain import SimulationOptions, TimeDomainTwin
+    from vtwin.diagnosis.locate import TrialData, replay_twin
+    from vtwin.dynamics.timedomain import TimeDomainTwin
     from vtwin.hydro.waves import WaveField
     from vtwin.signals.spectra import jonswap
 
@@ -52,14 +57,12 @@ def replay_rtf() -> float:
     truth = WaveField.from_spectrum(lambda w: jonswap(w, 3.0, 8.5, 3.3), math.radians(90), seed=4, omega_min=0.2,
                                     omega_max=2.5, n_components=400, g=env.gravity, water_depth=env.water_depth)
     t = np.arange(0.0, 1200.0, 0.05)
-    eta = truth.elevation(t, 0.0, 0.0)
-    wf = WaveField.from_record(t, eta, heading=math.radians(90), omega_min=float(ds.omega.min()),
-                               omega_max=float(ds.omega.max()), g=env.gravity, water_depth=env.water_depth)
-    dur = 300.0 + 1200.0
-    opts = SimulationOptions(duration_s=dur, dt_s=0.1, ramp_s=60.0, nonlinear=True)
+    trial = TrialData(kind="irregular", t_s=t, pose6=None, imu={}, probes={"probe": (t, np.zeros(2), truth.elevation(t))},
+                      heading_rad=math.radians(90), initial_roll_rad=None, meta={"trial": "sea"})
     t0 = time.perf_counter()
-    td.simulate(wf, opts)
-    return dur / (time.perf_counter() - t0)
+    run = replay_twin(m, ds, trial, twin=td, options={"nonlinear": True})
+    wall = time.perf_counter() - t0
+    return float(run.sim_t_s[-1] - run.sim_t_s[0]) / wall
 
 
 def live_rtf() -> float:

@@ -180,13 +180,10 @@ def _baseline_tree(rev):
 
 
 def _validation_seas(md, ds):
-    """The time-domain validation page's dual_draft seas: beam, Tp 8.5 s, gamma 3.3, 200 jittered, seed 10."""
-    out = {}
-    for hs in (1.5, 3.0, 4.5):
-        out[hs] = WaveField.from_spectrum(lambda w, hs=hs: jonswap(w, hs, 8.5, 3.3), math.radians(90.0), seed=10,
-                                          omega_min=float(ds.omega.min()), omega_max=float(ds.omega.max()),
-                                          method="jittered", n_components=200, duration_s=3600.0)
-    return out
+    """The time-domain validation page's dual_draft seas (its first seed), by the page's own function."""
+    from vtwin.pages.validation_td import DD_FIG10_SEEDS, DD_HS_FIG10, dd_sea
+
+    return {hs: dd_sea(hs, DD_FIG10_SEEDS[0], float(ds.omega.min()), float(ds.omega.max())) for hs in DD_HS_FIG10}
 
 
 def _run_poses(td, wf, nl, n, dur=900.0):

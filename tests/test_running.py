@@ -227,3 +227,23 @@ def test_a_spike_affects_only_the_windows_that_hold_it(monkeypatch):
     assert max(worst.values()) < 1e-9, worst
     worst, compared = _compare(*reps)
     assert max(worst.values()) < 1e-9, worst
+
+
+@pytest.mark.parametrize("period_s,window_s,rate_hz,phase", [(8.0, 60.0, 20.0, 0.0), (12.0, 60.0, 10.0, 0.5),
+                                                             (3.0, 60.0, 50.0, 2.0), (20.0, 120.0, 10.0, 0.3)])
+def test_windows_in_the_filters_start_transient_are_left_to_the_window(period_s, window_s, rate_hz, phase):
+    """A window starting less than FILTER_SETTLE_S after the filter's start gets None (the monitor weights its
+    transform: a cold start costs -5 % to +2 % on these); from FILTER_SETTLE_S on, the filtered rms is the
+    closed form within 0.1 % (seen < 0.06 %)."""
+    from vtwin.ops.running import FILTER_SETTLE_S
+
+    t = np.arange(int((FILTER_SETTLE_S + window_s + 10) * rate_hz)) / rate_hz
+    x = 0.3 * np.sin(2 * np.pi * t / period_s + phase)
+    rc = RunningChannel(lambda b, i, j: b.v[i:j, 0], weighted=True)
+    rc.sync(_Buf(t, x))
+    n_w = int(window_s * rate_hz)
+    assert rc.weighted_rms(t, 0, n_w) is None
+    assert rc.weighted_rms(t, int((FILTER_SETTLE_S - 1) * rate_hz), int((FILTER_SETTLE_S - 1) * rate_hz) + n_w) is None
+    i0 = int(FILTER_SETTLE_S * rate_hz)
+    truth = 0.3 / math.sqrt(2) * abs(iso2631_wf(1.0 / period_s))
+    assert rc.weighted_rms(t, i0, i0 + n_w) == pytest.approx(truth, rel=1e-3)

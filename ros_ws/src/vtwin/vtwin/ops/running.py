@@ -54,6 +54,10 @@ MIN_FILTER_RATE_HZ = 2.0  # iso2631_wf_sos's bound (the W_f band reaches 0.63 Hz
 LIMIT = 1e6  # largest |x - ref| (SI) and |dx/dt| a row may have to enter the sums (module docstring)
 RATE_ROWS, RATE_TOL = 64, 0.05  # a rate change: the mean of 64 steps 5 % off (a 10 % jitter averages to ~1 %)
 _STEP_TOL = 0.01  # a window whose mean step is further than this from the filter's: computed from the window
+FILTER_SETTLE_S = 20.0
+"""Windows starting sooner after the filter's start or restart are weighted from their own transform: the
+start transient of a sine (3-20 s periods, 10-50 Hz, 30-120 s windows) costs -9 % to +2 % at 0 s, 1 % at 5 s,
+0.3 % at 10 s and < 0.06 % from 20 s (tests/test_running.py measures it)."""
 _TWO_PI = 2.0 * math.pi
 
 
@@ -314,9 +318,10 @@ class RunningChannel:
 
     def weighted_rms(self, t, i0: int, i1: int):
         """W_f-weighted rms of rows [i0, i1), or None when the filter cannot give it (not started, started
-        inside the window, or a window whose mean step is not the filter's)."""
+        inside the window or less than FILTER_SETTLE_S before it, or a window whose mean step is not the
+        filter's)."""
         n = i1 - i0
-        if self.y_from is None or i0 < self.y_from or n < 4:
+        if self.y_from is None or i0 < self.y_from or n < 4 or t[i0] - t[self.y_from] < FILTER_SETTLE_S:
             return None
         mean_step = float(t[i1 - 1] - t[i0]) / (n - 1)
         if abs(mean_step - self.step) > _STEP_TOL * self.step:

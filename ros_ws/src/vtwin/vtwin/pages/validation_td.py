@@ -36,6 +36,12 @@ DD_HS_FIG10 = (1.5, 3.0, 4.5)  # sea states of Figs. 8-10 (1.5 and 4.5 m named i
 DD_FIG10_SEEDS = (10, 11, 12)  # the first draws the figure; the table gives the median and range
 DD_FIG10_ADDED = 0.0018  # "the amount of added damping in Fig. 8-10 is 0.18 %" of critical
 DD_FIG12_ADDED = 0.018  # extremes of the time-domain runs: 1.8 % (Fig. 11-13 text)
+
+
+def dd_sea(hs: float, seed: int, omega_min: float, omega_max: float) -> WaveField:
+    """The page's Dual Draft sea: JONSWAP Tp 8.5 s, gamma 3.3, beam, 200 components (also benchmarks/)."""
+    return WaveField.from_spectrum(lambda w: jonswap(w, hs, DD_TP_S, DD_GAMMA), math.radians(DD_HEADING_DEG),
+                                   seed=seed, omega_min=omega_min, omega_max=omega_max, n_components=200)
 # 001_d0cec220d5bc6832.txt, Table 7 (CFD, full scale)
 WTIV_TABLE7 = {"Case_0": {"legs": "retracted", "vcg_m": 20.1, "mu": 0.049, "period_s": 17.630},
                "Case_5": {"legs": "lowered 5 m", "vcg_m": 19.2, "mu": 0.033, "period_s": 18.789}}
@@ -85,8 +91,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
     table = []
 
     def one_run(hs, seed, scale=1.0):
-        wf = WaveField.from_spectrum(lambda w, h=hs: jonswap(w, h, DD_TP_S, DD_GAMMA), beta, seed=seed,
-                                     omega_min=lo, omega_max=hi, n_components=200)
+        wf = dd_sea(hs, seed, lo, hi)
         if scale != 1.0:
             wf = replace(wf, amplitude=wf.amplitude * scale)
         r = tw10.simulate(wf, SimulationOptions(duration_s=duration_s, dt_s=0.1, nonlinear=True, ramp_s=60))
@@ -191,8 +196,7 @@ def _dual_draft(figs: Path, *, duration_s: float, quick: bool) -> tuple[list, di
           "| Hs (m) | amplitudes | sigma (deg) | P(a > 2 sigma) counted / Rayleigh | P(a > 3 sigma) counted / Rayleigh | max counted / Rayleigh mpm |",
           "|---|---|---|---|---|---|"]
     for ax, hs in zip(axs, (4.5, 1.5)):
-        wf = WaveField.from_spectrum(lambda w, h=hs: jonswap(w, h, DD_TP_S, DD_GAMMA), beta, seed=12,
-                                     omega_min=lo, omega_max=hi, n_components=200)
+        wf = dd_sea(hs, 12, lo, hi)
         out = {}
         runs = {}
         for label, nonlin in (("nonlinear", True), ("linear", False)):
