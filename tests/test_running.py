@@ -119,19 +119,28 @@ def test_prefix_sums_equal_the_window_path_in_batches(monkeypatch):
     n = int(2400 * rate_hz)
     t = np.arange(n) / rate_hz
     P, F = _signals(t, rng)
+    cuts = [0]
+    while cuts[-1] < n:
+        cuts.append(min(n, cuts[-1] + int(rng.integers(1, 900))))
+    reps = _feed_batches(window_s, t, P, F, cuts)
+    worst, compared = _compare(*reps)
+    assert compared > 1000 and served[0] > 0.5 * compared / 4 and max(worst.values()) < 1e-9, worst
+
+
+def _feed_batches(window_s, t, P, F, cuts, after=None):
+    """A prefix-sum and a window-path monitor fed the same batches rows cuts[k]..cuts[k+1], each evaluated
+    after its batch; ``after()`` runs after every batch.  Returns their reports."""
     fast, slow = _pair(window_s)
     reps = ([], [])
-    i = 0
-    while i < n:
-        j = min(n, i + int(rng.integers(1, 900)))
+    for i, j in zip(cuts[:-1], cuts[1:]):
         for k, m in enumerate((fast, slow)):
             m.add_pose_batch(t[i:j], P[i:j])
             for p in VESSEL.points:
                 m.add_imu_batch(p, t[i:j], F[p][i:j], np.zeros((j - i, 3)))
             reps[k].append(m.evaluate(t[j - 1]))
-        i = j
-    worst, compared = _compare(*reps)
-    assert compared > 1000 and served[0] > 0.5 * compared / 4 and max(worst.values()) < 1e-9, worst
+        if after is not None:
+            after()
+    return reps
 
 
 class _Buf:
@@ -211,20 +220,13 @@ def test_a_spike_affects_only_the_windows_that_hold_it(monkeypatch):
     P[300, 2] = 1e9
     for p in F:
         F[p][300, 2] = 1e12
-    fast, slow = _pair(window_s)
-    reps, counts = ([], []), []
-    for i in range(0, n, 50):
-        for k, m in enumerate((fast, slow)):
-            m.add_pose_batch(t[i:i + 50], P[i:i + 50])
-            for p in VESSEL.points:
-                m.add_imu_batch(p, t[i:i + 50], F[p][i:i + 50], np.zeros((50, 3)))
-            reps[k].append(m.evaluate(t[i + 49]))
-        counts.append(served[0])
-    # 150 s after the spike (it left the window long ago): the statistics come from the prefix sums again,
-    # as many as before the spike, and equal the window path's
-    assert counts[-1] - counts[-2] == counts[4] - counts[3] > 20
-    worst, compared = _compare(reps[0][-5:], reps[1][-5:])
-    assert max(worst.values()) < 1e-9, worst
+    counts = []
+    reps = _feed_batches(window_s, t, P, F, list(range(0, n + 1, 50)), after=lambda: counts.append(served[0]))
+    # the evaluations whose windows hold the spike (rows 300-349 come in the 7th batch) take fewer channels
+    # from the prefix sums; 150 s after it, as many as before it again, and equal to the window path's
+    per_eval = np.diff(counts)
+    assert per_eval[5] < per_eval[3] and per_eval[6] < per_eval[3]
+    assert per_eval[-1] == per_eval[3] > 20
     worst, compared = _compare(*reps)
     assert max(worst.values()) < 1e-9, worst
 
