@@ -109,7 +109,7 @@ def main(argv=None):
     m200, t200 = _filled_monitor(vessel, criteria, rate_hz=200.0)
     ev200 = _timeit(lambda: m200.evaluate(float(t200[-1])), args.repeat)
     e200 = float(np.median(ev200))
-    rate_max = (1.0 - e200) / (8 * c_add)
+    share200 = 8 * 200.0 * c_add + e200  # one core's seconds per second at 200 Hz, evaluate at 1 Hz (both measured)
     state20 = {"k": 0}
 
     def with_new_samples():  # 20 new samples of every stream, then evaluate
@@ -141,7 +141,7 @@ def main(argv=None):
         "baseline_numpy_std_ms": {"median": 1e3 * float(np.median(base)), "columns": sum(c.shape[1] for c in cols)},
         "evaluate_over_baseline": e20 / float(np.median(base)),
         "add_imu_us": 1e6 * c_imu, "add_pose_us": 1e6 * c_pose,
-        "max_rate_hz_one_core": rate_max,
+        "core_share_at_200hz": share200,
         "evaluate_200hz_ms": {"median": 1e3 * e200, "p95": 1e3 * float(np.percentile(ev200, 95))},
         "evaluate_200hz_over_20hz": e200 / e20,
         "evaluate_with_20_new_samples_ms": {"median": 1e3 * float(np.median(evn))},
@@ -157,7 +157,8 @@ def main(argv=None):
         f"evaluate on the window filled at 200 Hz (10x the samples): median {1e3 * e200:.1f} ms "
         f"({e200 / e20:.2f}x the 20 Hz figure); after 20 new samples per stream: "
         f"{res['evaluate_with_20_new_samples_ms']['median']:.1f} ms",
-        f"highest rate on one core (6 IMUs + pose + twist at R, evaluate at 1 Hz): {rate_max:.0f} Hz",
+        f"one core's share at 200 Hz (6 IMUs + pose + twist, evaluate at 1 Hz on the 200 Hz window): "
+        f"{100 * share200:.1f} % (measured at 200 Hz; no extrapolation to higher rates, evaluate grows with them)",
         f"evaluate with a 20 min probe record (new sample each time, sea state estimated): "
         f"{res['evaluate_with_probe_ms']['median']:.1f} ms",
     ]

@@ -235,8 +235,8 @@ def test_a_spike_affects_only_the_windows_that_hold_it(monkeypatch):
                                                              (3.0, 60.0, 50.0, 2.0), (20.0, 120.0, 10.0, 0.3)])
 def test_windows_in_the_filters_start_transient_are_left_to_the_window(period_s, window_s, rate_hz, phase):
     """A window starting less than FILTER_SETTLE_S after the filter's start gets None (the monitor weights its
-    transform: a cold start costs -5 % to +2 % on these); from FILTER_SETTLE_S on, the filtered rms is the
-    closed form within 0.1 % (seen < 0.06 %)."""
+    transform: a cold start costs -5 % to +2 % on these windows of 60-120 s); from FILTER_SETTLE_S on, the
+    filtered rms is the closed form within 0.1 % (seen < 0.06 %)."""
     from vtwin.ops.running import FILTER_SETTLE_S
 
     t = np.arange(int((FILTER_SETTLE_S + window_s + 10) * rate_hz)) / rate_hz
@@ -249,3 +249,17 @@ def test_windows_in_the_filters_start_transient_are_left_to_the_window(period_s,
     i0 = int(FILTER_SETTLE_S * rate_hz)
     truth = 0.3 / math.sqrt(2) * abs(iso2631_wf(1.0 / period_s))
     assert rc.weighted_rms(t, i0, i0 + n_w) == pytest.approx(truth, rel=1e-3)
+
+
+def test_a_long_window_holding_the_start_transient_is_filtered_within_the_tolerance():
+    """A 20-min window from the filter's cold start (the monitor's first window): filtered, within
+    FILTER_TRANSIENT_TOL of the closed form (8 s sine, 20 Hz: the largest transient of the settle test)."""
+    from vtwin.ops.running import FILTER_TRANSIENT_TOL
+
+    t = np.arange(int(1210 * 20.0)) / 20.0
+    x = 0.3 * np.sin(2 * np.pi * t / 8.0)
+    rc = RunningChannel(lambda b, i, j: b.v[i:j, 0], weighted=True)
+    rc.sync(_Buf(t, x))
+    got = rc.weighted_rms(t, 0, int(1200 * 20.0))
+    truth = 0.3 / math.sqrt(2) * abs(iso2631_wf(1.0 / 8.0))
+    assert got is not None and abs(got / truth - 1) < FILTER_TRANSIENT_TOL

@@ -55,9 +55,12 @@ LIMIT = 1e6  # largest |x - ref| (SI) and |dx/dt| a row may have to enter the su
 RATE_ROWS, RATE_TOL = 64, 0.05  # a rate change: the mean of 64 steps 5 % off (a 10 % jitter averages to ~1 %)
 _STEP_TOL = 0.01  # a window whose mean step is further than this from the filter's: computed from the window
 FILTER_SETTLE_S = 20.0
-"""Windows starting sooner after the filter's start or restart are weighted from their own transform: the
-start transient of a sine (3-20 s periods, 10-50 Hz, 30-120 s windows) costs -9 % to +2 % at 0 s, 1 % at 5 s,
-0.3 % at 10 s and < 0.06 % from 20 s (tests/test_running.py measures it)."""
+FILTER_TRANSIENT_S, FILTER_TRANSIENT_TOL = 3.0, 0.005
+"""A window starting less than FILTER_SETTLE_S after the filter's start or restart holds its start transient:
+on sines of 3-20 s period at 10-50 Hz a cold start costs -9 % to +2 % of the rms of a 30-120 s window
+(error x window length <= 2.8 s: FILTER_TRANSIENT_S), 1 % from 5 s, < 0.06 % from 20 s.  Such a window is
+weighted by the filter only if it is long enough for that to stay within FILTER_TRANSIENT_TOL (600 s), else
+from its own transform (tests/test_running.py)."""
 _TWO_PI = 2.0 * math.pi
 
 
@@ -318,10 +321,13 @@ class RunningChannel:
 
     def weighted_rms(self, t, i0: int, i1: int):
         """W_f-weighted rms of rows [i0, i1), or None when the filter cannot give it (not started, started
-        inside the window or less than FILTER_SETTLE_S before it, or a window whose mean step is not the
-        filter's)."""
+        inside the window or less than FILTER_SETTLE_S before a window too short to dilute its transient, or a
+        window whose mean step is not the filter's)."""
         n = i1 - i0
-        if self.y_from is None or i0 < self.y_from or n < 4 or t[i0] - t[self.y_from] < FILTER_SETTLE_S:
+        if self.y_from is None or i0 < self.y_from or n < 4:
+            return None
+        if (t[i0] - t[self.y_from] < FILTER_SETTLE_S
+                and t[i1 - 1] - t[i0] < FILTER_TRANSIENT_S / FILTER_TRANSIENT_TOL):
             return None
         mean_step = float(t[i1 - 1] - t[i0]) / (n - 1)
         if abs(mean_step - self.step) > _STEP_TOL * self.step:
